@@ -1,0 +1,74 @@
+"""The `ncgrasp` command line: one subcommand per capability.
+
+Each subcommand lives in its own module, imported only when that subcommand
+runs (so `ncgrasp quality` never imports Drake). A subcommand module exposes
+
+    add_arguments(parser: argparse.ArgumentParser) -> None
+    run(args: argparse.Namespace) -> int        # process exit status
+
+and signals bad input by raising :class:`UsageError` (or ``ValueError`` /
+``OSError`` while validating its inputs): the CLI prints one line
+``ncgrasp <cmd>: error: <message>`` to stderr and exits with status 2,
+without a traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from typing import Sequence
+
+from experiments.errors import UsageError
+
+#: subcommand -> (module implementing it, one-line help)
+SUBCOMMANDS: dict[str, tuple[str, str]] = {
+    "quality": ("experiments.quality_cli", "evaluate grasps from a JSON/JSON Lines file (standard and NC metrics)"),
+    "fig8": ("experiments.fig8", "reproduce the paper's Fig. 8/9 (2D parabola and cubic families)"),
+    "bench-quality": ("experiments.bench_quality", "benchmark the batch metric against a straightforward scipy loop"),
+    "show-models": ("experiments.show_models", "write a standalone Meshcat HTML of the workcell, robot and objects"),
+    "plan": ("experiments.plan_cli", "plan grasps on an object or mesh with the NC or random planner"),
+    "db": ("experiments.db_cli", "build grasp databases (all objects x both planners)"),
+    "show-grasp": ("experiments.show_grasp", "write a Meshcat HTML of one grasp from a database"),
+    "table1": ("experiments.table1", "reproduce Table I (planning time per planner and object)"),
+    "fig10": ("experiments.fig10", "reproduce Fig. 10 (quality distributions of both planners)"),
+    "trial": ("experiments.trial_cli", "run one bin-picking trial in the Drake station"),
+    "table2": ("experiments.table2", "Monte Carlo bin-picking campaign reproducing Table II"),
+}
+
+
+def _build_parser(only: str | None) -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="ncgrasp",
+        description="Negative-curvature grasp quality, planners and a Drake bin-picking station.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, (module_name, help_text) in SUBCOMMANDS.items():
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        if name == only:
+            module = importlib.import_module(module_name)
+            module.add_arguments(p)
+            p.set_defaults(_module=module)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    command = next((a for a in argv if not a.startswith("-")), None)
+    only = command if command in SUBCOMMANDS else None
+    parser = _build_parser(only)
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 2
+    try:
+        return int(args._module.run(args) or 0)
+    except UsageError as exc:
+        print(f"ncgrasp {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"ncgrasp {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""The Drake bin-picking station: diagram, drivers, sensors, task, trial and outcome."""
