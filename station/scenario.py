@@ -1,0 +1,470 @@
+"""The typed scenario of the bin-picking station, loaded strictly from YAML.
+
+A :class:`Scenario` is a tree of frozen dataclasses. Its values come from
+``station/scenarios/default.yaml`` (the one place where defaults live, every
+value documented there), optionally replaced by a user's YAML file (a partial
+tree, merged key by key) and by inline overrides ``"a.b=value"`` (the value is
+read as YAML, so ``plant.time_step=0.003`` is a float and ``planner=random`` a
+string).
+
+Loading is strict: an unknown key, a missing key or a value of the wrong type
+is a :class:`ScenarioError` that names the dotted key. The loader never edits
+its caller's objects; every dataclass is frozen.
+
+Examples
+--------
+>>> s = load_scenario(None, ["object_name=box", "planner=random"])
+>>> s.object_name, s.planner
+('box', 'random')
+"""
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+import typing
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal, Optional, Sequence
+
+import yaml
+
+#: the file holding every default value
+DEFAULT_SCENARIO_PATH = Path(__file__).with_name("scenarios") / "default.yaml"
+
+#: the objects the models package ships (docs/interfaces.md)
+KNOWN_OBJECTS = ("duck", "bottle", "doralogo", "box", "cylinder")
+KNOWN_PLANNERS = ("nc", "random")
+
+
+class ScenarioError(ValueError):
+    """A scenario file or override is invalid; the message names the key."""
+
+
+# --------------------------------------------------------------------------- #
+# the dataclass tree
+# --------------------------------------------------------------------------- #
+@dataclass(frozen=True)
+class Range:
+    """A closed interval ``[low, high]`` sampled uniformly (``low == high``: fixed)."""
+
+    low: float
+    high: float
+
+    def __post_init__(self):
+        if not (math.isfinite(self.low) and math.isfinite(self.high)):
+            raise ScenarioError(f"range bounds must be finite, got [{self.low}, {self.high}]")
+        if self.low > self.high:
+            raise ScenarioError(f"range low {self.low} > high {self.high}")
+
+    def sample(self, rng) -> float:
+        """One uniform draw from ``rng`` (a ``numpy.random.Generator``)."""
+        if self.low == self.high:
+            return float(self.low)
+        return float(rng.uniform(self.low, self.high))
+
+
+@dataclass(frozen=True)
+class PlantSettings:
+    """Discrete MultibodyPlant settings (see ``MultibodyPlantConfig``)."""
+
+    time_step: float
+    contact_model: Literal["point", "hydroelastic_with_fallback", "hydroelastic"]
+    discrete_contact_approximation: Literal["sap", "lagged", "similar"]
+    penetration_allowance: float
+    stiction_tolerance: float
+
+    def __post_init__(self):
+        _positive("plant.time_step", self.time_step)
+        _positive("plant.penetration_allowance", self.penetration_allowance)
+        _positive("plant.stiction_tolerance", self.stiction_tolerance)
+
+
+@dataclass(frozen=True)
+class ObjectRandomization:
+    """How the object is dropped into the bin and its randomized physics."""
+
+    drop_xy_halfwidth: float
+    drop_height: float
+    drop_orientation: Literal["uniform", "upright"]
+    friction: Range
+    mass_scale: Range
+    settle_time: float
+
+    def __post_init__(self):
+        _nonneg("object.drop_xy_halfwidth", self.drop_xy_halfwidth)
+        _positive("object.drop_height", self.drop_height)
+        _positive("object.settle_time", self.settle_time)
+        if self.friction.low <= 0:
+            raise ScenarioError("object.friction.low must be > 0")
+        if self.mass_scale.low <= 0:
+            raise ScenarioError("object.mass_scale.low must be > 0")
+
+
+@dataclass(frozen=True)
+class Perception:
+    """Perceived object pose = true pose perturbed by Gaussian noise."""
+
+    position_noise_std: float
+    rotation_noise_std_deg: float
+
+    def __post_init__(self):
+        _nonneg("perception.position_noise_std", self.position_noise_std)
+        _nonneg("perception.rotation_noise_std_deg", self.rotation_noise_std_deg)
+
+
+@dataclass(frozen=True)
+class HandSettings:
+    """The Dora Hand's drive: PD on finger joints, output clipped at the torque limit."""
+
+    finger_torque_limit: Range
+    kp: float
+    kd: float
+    rotor_inertia: float
+    preshape_open: float
+    close_overshoot: float
+    close_time: float
+    open_time: float
+
+    def __post_init__(self):
+        if self.finger_torque_limit.low < 0:
+            raise ScenarioError("hand.finger_torque_limit.low must be >= 0")
+        _positive("hand.kp", self.kp)
+        _nonneg("hand.kd", self.kd)
+        _nonneg("hand.rotor_inertia", self.rotor_inertia)
+        _nonneg("hand.preshape_open", self.preshape_open)
+        _nonneg("hand.close_overshoot", self.close_overshoot)
+        _positive("hand.close_time", self.close_time)
+        _positive("hand.open_time", self.open_time)
+
+
+@dataclass(frozen=True)
+class ArmSettings:
+    """Plant-level PD gains of the arm and lifter (gravity compensated)."""
+
+    kp: float
+    kd: float
+    lifter_kp: float
+    lifter_kd: float
+    base_kp: float
+    base_kd: float
+
+    def __post_init__(self):
+        for name in ("kp", "kd", "lifter_kp", "lifter_kd", "base_kp", "base_kd"):
+            _positive(f"arm.{name}", getattr(self, name))
+
+
+@dataclass(frozen=True)
+class TrajectoryLimits:
+    """Ruckig limits and the geometry of approach, lift and transport."""
+
+    velocity_scale: float
+    max_acceleration: float
+    max_jerk: float
+    approach_distance: float
+    lift_height: float
+    drop_height: float
+    cartesian_steps: int
+    sample_dt: float
+    hold_time: float
+
+    def __post_init__(self):
+        if not 0 < self.velocity_scale <= 1:
+            raise ScenarioError("trajectory.velocity_scale must be in (0, 1]")
+        _positive("trajectory.max_acceleration", self.max_acceleration)
+        _positive("trajectory.max_jerk", self.max_jerk)
+        _positive("trajectory.approach_distance", self.approach_distance)
+        _positive("trajectory.lift_height", self.lift_height)
+        _positive("trajectory.drop_height", self.drop_height)
+        if self.cartesian_steps < 2:
+            raise ScenarioError("trajectory.cartesian_steps must be >= 2")
+        _positive("trajectory.sample_dt", self.sample_dt)
+        _nonneg("trajectory.hold_time", self.hold_time)
+
+
+@dataclass(frozen=True)
+class IkSettings:
+    """Collision-aware inverse kinematics of lifter + arm (base fixed)."""
+
+    num_seeds: int
+    position_tolerance: float
+    orientation_tolerance_deg: float
+    min_distance: float
+    influence_distance: float
+
+    def __post_init__(self):
+        if self.num_seeds < 1:
+            raise ScenarioError("ik.num_seeds must be >= 1")
+        _positive("ik.position_tolerance", self.position_tolerance)
+        _positive("ik.orientation_tolerance_deg", self.orientation_tolerance_deg)
+        _nonneg("ik.min_distance", self.min_distance)
+        if self.influence_distance <= self.min_distance:
+            raise ScenarioError("ik.influence_distance must exceed ik.min_distance")
+
+
+@dataclass(frozen=True)
+class GraspSelection:
+    """Which grasps of the database are tried, in which order (same rule for both planners)."""
+
+    ranking_metric: Literal["expanded_l1", "expanded_linf", "standard_l1", "standard_linf"]
+    max_candidates: int
+    min_approach_z: float
+
+    def __post_init__(self):
+        if self.max_candidates < 1:
+            raise ScenarioError("selection.max_candidates must be >= 1")
+        if not -1.0 <= self.min_approach_z <= 1.0:
+            raise ScenarioError("selection.min_approach_z must be in [-1, 1]")
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """Outcome classification thresholds (see station.outcome)."""
+
+    slip_distance: float
+    slip_angle_deg: float
+    loss_distance: float
+    delivery_margin: float
+    delivery_max_height: float
+    max_speed: float
+
+    def __post_init__(self):
+        _positive("thresholds.slip_distance", self.slip_distance)
+        _positive("thresholds.slip_angle_deg", self.slip_angle_deg)
+        if self.loss_distance <= self.slip_distance:
+            raise ScenarioError("thresholds.loss_distance must exceed thresholds.slip_distance")
+        _nonneg("thresholds.delivery_margin", self.delivery_margin)
+        _positive("thresholds.delivery_max_height", self.delivery_max_height)
+        _positive("thresholds.max_speed", self.max_speed)
+
+
+@dataclass(frozen=True)
+class Workcell:
+    """Where the robot's base stands while picking (world frame)."""
+
+    base_x: float
+    base_y: float
+    base_yaw_deg: float
+    lifter_height: float
+    home_arm: tuple[float, float, float, float, float, float]
+    park_arm: tuple[float, float, float, float, float, float]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything that defines a trial except its seed-derived draws.
+
+    ``seed`` is the default trial seed (``run_trial(scenario, seed)`` takes it
+    explicitly); ``grasp_db`` is a database file, or ``None`` for the user
+    cache built by ``planning.grasp_cache.get_or_build``.
+    """
+
+    object_name: str
+    planner: str
+    seed: int
+    grasp_db: Optional[str]
+    plant: PlantSettings
+    workcell: Workcell
+    object: ObjectRandomization
+    perception: Perception
+    hand: HandSettings
+    arm: ArmSettings
+    trajectory: TrajectoryLimits
+    ik: IkSettings
+    selection: GraspSelection
+    thresholds: Thresholds
+
+    def __post_init__(self):
+        if self.object_name not in KNOWN_OBJECTS:
+            raise ScenarioError(f"object_name: unknown object {self.object_name!r}; "
+                                f"choose one of {', '.join(KNOWN_OBJECTS)}")
+        if self.planner not in KNOWN_PLANNERS:
+            raise ScenarioError(f"planner: unknown planner {self.planner!r}; "
+                                f"choose one of {', '.join(KNOWN_PLANNERS)}")
+        if self.seed < 0:
+            raise ScenarioError("seed must be >= 0")
+
+    def to_dict(self) -> dict:
+        """A JSON-serializable nested dict (tuples become lists)."""
+        return _to_plain(dataclasses.asdict(self))
+
+
+# --------------------------------------------------------------------------- #
+# loading
+# --------------------------------------------------------------------------- #
+def load_scenario(path: str | Path | None = None, overrides: Sequence[str] = ()) -> Scenario:
+    """Load the default scenario, merge ``path`` (partial YAML) and ``overrides``.
+
+    Parameters
+    ----------
+    path : str or Path or None
+        A YAML file holding any subset of the scenario tree; ``None`` = defaults only.
+    overrides : sequence of str
+        ``"a.b=value"`` strings applied last, in order; ``value`` is parsed as YAML.
+
+    Returns
+    -------
+    Scenario
+
+    Raises
+    ------
+    ScenarioError
+        Unknown or missing key, wrong type, invalid value, unreadable file.
+    """
+    tree = _read_yaml(DEFAULT_SCENARIO_PATH)
+    if path is not None:
+        user = _read_yaml(Path(path))
+        tree = _merge(tree, user, prefix="")
+    for item in overrides:
+        tree = _apply_override(tree, item)
+    return _convert(Scenario, tree, "")
+
+
+def scenario_with(scenario: Scenario, overrides: Sequence[str]) -> Scenario:
+    """A new scenario equal to ``scenario`` with ``"a.b=value"`` overrides applied."""
+    tree = scenario.to_dict()
+    for item in overrides:
+        tree = _apply_override(tree, item)
+    return _convert(Scenario, tree, "")
+
+
+def _read_yaml(path: Path) -> dict:
+    try:
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise ScenarioError(f"cannot read scenario file {path}: {exc.strerror or exc}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f"{path}: invalid YAML: {exc}".splitlines()[0]) from None
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{path}: the top level must be a mapping")
+    return data
+
+
+def _merge(base: dict, extra: dict, prefix: str) -> dict:
+    """Deep-merge ``extra`` into a copy of ``base``; unknown keys are errors."""
+    out = copy.deepcopy(base)
+    for key, value in extra.items():
+        name = f"{prefix}{key}"
+        if key not in out:
+            raise ScenarioError(f"unknown key {name!r}")
+        if isinstance(out[key], dict) and isinstance(value, dict):
+            out[key] = _merge(out[key], value, prefix=f"{name}.")
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def _apply_override(tree: dict, item: str) -> dict:
+    if not isinstance(item, str) or "=" not in item:
+        raise ScenarioError(f"override {item!r} must look like key.sub=value")
+    key, _, raw = item.partition("=")
+    key = key.strip()
+    if not key:
+        raise ScenarioError(f"override {item!r} has an empty key")
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else None
+    except yaml.YAMLError:
+        raise ScenarioError(f"override {key!r}: cannot parse value {raw!r}") from None
+    out = copy.deepcopy(tree)
+    node = out
+    parts = key.split(".")
+    for depth, part in enumerate(parts):
+        name = ".".join(parts[: depth + 1])
+        if not isinstance(node, dict) or part not in node:
+            raise ScenarioError(f"unknown key {name!r}")
+        if depth == len(parts) - 1:
+            if isinstance(node[part], dict) and not isinstance(value, dict):
+                raise ScenarioError(f"{name!r} is a section; set one of its keys: "
+                                    f"{', '.join(node[part])}")
+            node[part] = value
+        else:
+            node = node[part]
+    return out
+
+
+def _convert(cls, data: Any, prefix: str):
+    """Build dataclass ``cls`` from ``data`` strictly (keys, types)."""
+    where = prefix.rstrip(".") or "scenario"
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{where}: expected a mapping, got {type(data).__name__}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - fields)
+    if unknown:
+        raise ScenarioError(f"unknown key {prefix + unknown[0]!r}")
+    missing = sorted(fields - set(data))
+    if missing:
+        raise ScenarioError(f"missing key {prefix + missing[0]!r}")
+    kwargs = {name: _convert_value(hints[name], data[name], prefix + name) for name in fields}
+    try:
+        return cls(**kwargs)
+    except ScenarioError:
+        raise
+    except (TypeError, ValueError) as exc:  # pragma: no cover - defensive
+        raise ScenarioError(f"{where}: {exc}") from None
+
+
+def _convert_value(tp, value, name: str):
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if dataclasses.is_dataclass(tp):
+        return _convert(tp, value, name + ".")
+    if origin is typing.Union:  # Optional[X]
+        if value is None and type(None) in args:
+            return None
+        inner = [a for a in args if a is not type(None)]
+        return _convert_value(inner[0], value, name)
+    if origin is Literal:
+        if value not in args:
+            raise ScenarioError(f"{name}: {value!r} is not one of {', '.join(map(str, args))}")
+        return value
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            raise ScenarioError(f"{name}: expected a list, got {type(value).__name__}")
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_convert_value(args[0], v, f"{name}[{i}]") for i, v in enumerate(value))
+        if len(value) != len(args):
+            raise ScenarioError(f"{name}: expected {len(args)} values, got {len(value)}")
+        return tuple(_convert_value(a, v, f"{name}[{i}]") for i, (a, v) in enumerate(zip(args, value)))
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ScenarioError(f"{name}: expected true/false, got {value!r}")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ScenarioError(f"{name}: expected an integer, got {value!r}")
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ScenarioError(f"{name}: expected a number, got {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise ScenarioError(f"{name}: expected a finite number, got {value!r}")
+        return value
+    if tp is str:
+        if not isinstance(value, str):
+            raise ScenarioError(f"{name}: expected a string, got {value!r}")
+        return value
+    raise ScenarioError(f"{name}: unsupported type {tp}")  # pragma: no cover
+
+
+def _to_plain(obj):
+    if isinstance(obj, dict):
+        return {k: _to_plain(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_to_plain(v) for v in obj]
+    return obj
+
+
+def _positive(name: str, value: float) -> None:
+    if not value > 0:
+        raise ScenarioError(f"{name} must be > 0, got {value}")
+
+
+def _nonneg(name: str, value: float) -> None:
+    if not value >= 0:
+        raise ScenarioError(f"{name} must be >= 0, got {value}")

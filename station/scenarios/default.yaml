@@ -1,0 +1,85 @@
+# Default scenario of the ncgrasp bin-picking station (station/scenario.py).
+# Every key must be present here; user files and `--set key.sub=value`
+# overrides replace values key by key. SI units (m, kg, s, N, N m, rad)
+# unless a key says `_deg`.
+
+object_name: bottle        # one of duck, bottle, doralogo, box, cylinder
+planner: nc                # whose grasp database to use: nc | random
+seed: 0                    # default trial seed (the CLI's --seed overrides it)
+grasp_db: null             # a grasp database file; null = the user cache (planning.grasp_cache)
+
+plant:
+  time_step: 0.002                       # s, discrete MultibodyPlant step
+  contact_model: point                   # point | hydroelastic_with_fallback | hydroelastic
+  discrete_contact_approximation: lagged # SAP family: sap | lagged | similar
+  penetration_allowance: 0.001           # m, sets point-contact stiffness for bodies without compliance
+  stiction_tolerance: 0.0001             # m/s, regularized-friction slip speed
+
+workcell:
+  base_x: 0.0              # m, base position in world while picking (fixed)
+  base_y: 0.0              # m
+  base_yaw_deg: 0.0        # deg
+  lifter_height: 0.0       # m, lifter joint value at start (IK may move it)
+  home_arm: [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]   # rad, arm pose at start (hand above the bin)
+  park_arm: [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]   # rad, arm pose while the object settles
+
+object:
+  drop_xy_halfwidth: 0.04    # m, drop point uniform in a square of this half-width about the bin centre
+  drop_height: 0.06          # m, clearance of the object's lowest point above the bin floor at release
+  drop_orientation: uniform  # uniform (random rotation) | upright (random yaw only)
+  friction: {low: 0.5, high: 0.7}     # Coulomb friction coefficient object-finger (static = dynamic)
+  mass_scale: {low: 0.9, high: 1.1}   # object mass = nominal mass x this draw
+  settle_time: 1.0           # s simulated after the drop, robot parked
+
+perception:
+  position_noise_std: 0.002      # m, per-axis Gaussian noise of the perceived position
+  rotation_noise_std_deg: 1.0    # deg, angle of a random-axis rotation perturbing the perceived orientation
+
+hand:
+  finger_torque_limit: {low: 0.3, high: 0.3}  # N m, per finger joint: the PD output is clipped at +-this
+  kp: 2.0                 # N m/rad, finger joint PD stiffness
+  kd: 0.02                # N m s/rad, finger joint PD damping
+  rotor_inertia: 0.0005   # kg m^2, reflected rotor inertia of each finger motor
+  preshape_open: 0.35     # rad, fingers opened by this much from the grasp's q_hand during approach
+  close_overshoot: 0.6    # rad, closing target = q_hand + this (so the torque limit, not the target, sets the force)
+  close_time: 0.5         # s allowed for closing before lifting
+  open_time: 0.5          # s allowed for opening at the tray
+
+arm:
+  kp: 2000.0        # N m/rad, UR5 joint PD stiffness (plant-level, with gravity compensation)
+  kd: 100.0         # N m s/rad
+  lifter_kp: 20000.0  # N/m
+  lifter_kd: 2000.0   # N s/m
+  base_kp: 50000.0    # N/m (and N m/rad for yaw): holds the base while picking
+  base_kd: 5000.0     # N s/m (and N m s/rad for yaw)
+
+trajectory:
+  velocity_scale: 0.5       # fraction of the UR5's published joint speed limits used by ruckig
+  max_acceleration: 4.0     # rad/s^2 (m/s^2 for the lifter), ruckig acceleration limit per joint
+  max_jerk: 40.0            # rad/s^3 (m/s^3), ruckig jerk limit per joint
+  approach_distance: 0.08   # m, pregrasp stand-off along the hand's approach axis (straight-line approach)
+  lift_height: 0.15         # m, straight-up lift after closing
+  drop_height: 0.12         # m, height of the object above the tray floor at release
+  cartesian_steps: 12       # IK samples along a straight approach / lift segment
+  sample_dt: 0.01           # s, sampling of ruckig trajectories into a PiecewisePolynomial
+  hold_time: 0.3            # s, pause after the hand stops at the tray before opening
+
+ik:
+  num_seeds: 6                    # random restarts besides the current configuration
+  position_tolerance: 0.001       # m, box tolerance of the hand position
+  orientation_tolerance_deg: 0.5  # deg
+  min_distance: 0.005             # m, minimum distance robot-environment (fingers vs object filtered)
+  influence_distance: 0.03        # m
+
+selection:
+  ranking_metric: expanded_linf   # same rule for both planners: NC (expanded-cone) L-infinity epsilon, best first
+  max_candidates: 25              # best-ranked grasps tried for feasibility before giving up
+  min_approach_z: -0.2            # discard grasps whose approach axis points up more than this (z-component in world)
+
+thresholds:
+  slip_distance: 0.01        # m, object displacement in the hand frame beyond which a delivery is "with sliding"
+  slip_angle_deg: 10.0       # deg, rotation in the hand frame beyond which a delivery is "with sliding"
+  loss_distance: 0.05        # m, displacement in the hand frame at which the object counts as lost
+  delivery_margin: 0.0       # m, the object's position must lie inside the tray's inner footprint shrunk by this
+  delivery_max_height: 0.15  # m, ... and below this height above the tray floor
+  max_speed: 20.0            # m/s, any body faster than this (or NaN) = diverged simulation -> error
