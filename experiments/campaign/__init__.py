@@ -1,0 +1,21 @@
+"""Monte Carlo bin-picking campaigns (Table II): trial specs and seeds, the
+trial-function seam, worker processes, and the campaign's reports.
+
+Modules
+-------
+specs
+    :class:`TrialSpec`, trial ids (``duck/nc/0003``) and per-trial seeds drawn
+    from the master seed with :class:`numpy.random.SeedSequence`.
+rows
+    The trial-function seam: how one trial is executed and turned into one
+    results-log row (exceptions and invalid outputs become ``error`` rows).
+worker
+    The child process that runs trials for an executor (``python -m
+    experiments.campaign.worker MODULE:FUNCTION``).
+station_adapter
+    The default trial function: builds the station scenario for
+    (object, planner) and calls ``station.trial.run_trial``.
+report, plot, metric_outcome
+    ``table2.md/.csv``, ``summary.json``, ``table2.png`` and
+    ``metric_vs_outcome.md``.
+"""

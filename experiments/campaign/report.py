@@ -1,0 +1,239 @@
+"""Table II from a campaign's rows: counts, rates, Wilson intervals, Fisher
+tests, the paper's table beside; written as ``summary.json``, ``table2.md``
+and ``table2.csv``.
+
+Conventions
+-----------
+* A cell is (object, planner); its ``n`` is the number of finished trials in
+  it, ``error`` trials included, so rates of the five rows sum to 1 and an
+  error is never silently dropped.
+* *Total success* = ``success + success_sliding``.  Fisher exact tests
+  compare NC against random per object on total success and on
+  ``fail_sliding`` (two-sided), for our campaign and for the paper's counts.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+from experiments.campaign.paper import PAPER_TABLE2
+from experiments.campaign.rows import OUTCOMES
+from experiments.stats import fisher_2x2, wilson
+
+#: Table II's row labels.
+ROW_LABELS: dict[str, str] = {
+    "success": "Success",
+    "success_sliding": "Success (sliding)",
+    "fail_sliding": "Fail (sliding)",
+    "fail_motion_planning": "Fail (motion planning)",
+    "error": "Error",
+}
+
+CONFIDENCE = 0.95
+
+
+def cell_key(object_name: str, planner: str) -> str:
+    return f"{object_name}/{planner}"
+
+
+def _counts(rows: Sequence[Mapping[str, Any]], obj: str, planner: str) -> dict[str, int]:
+    c = {o: 0 for o in OUTCOMES}
+    for r in rows:
+        if r["object_name"] == obj and r["planner"] == planner:
+            c[r["outcome"]] += 1
+    return c
+
+
+def _cell(counts: Mapping[str, int]) -> dict[str, Any]:
+    n = sum(counts.values())
+    out = {o: wilson(counts.get(o, 0), n, CONFIDENCE).to_dict() for o in OUTCOMES}
+    total = counts.get("success", 0) + counts.get("success_sliding", 0)
+    return {"n": n, "outcomes": out, "total_success": wilson(total, n, CONFIDENCE).to_dict()}
+
+
+def _fisher(a: Mapping[str, int], b: Mapping[str, int]) -> dict[str, Any]:
+    na, nb = sum(a.values()), sum(b.values())
+    sa = a.get("success", 0) + a.get("success_sliding", 0)
+    sb = b.get("success", 0) + b.get("success_sliding", 0)
+    fa, fb = a.get("fail_sliding", 0), b.get("fail_sliding", 0)
+    return {"total_success": fisher_2x2(sa, na - sa, sb, nb - sb).to_dict(),
+            "fail_sliding": fisher_2x2(fa, na - fa, fb, nb - fb).to_dict()}
+
+
+def summarize(rows: Sequence[Mapping[str, Any]], objects: Sequence[str], planners: Sequence[str],
+              campaign: Mapping[str, Any]) -> dict[str, Any]:
+    """The machine-readable summary (``summary.json``) of a campaign.
+
+    Parameters
+    ----------
+    rows : results-log rows of *this* campaign's trial ids.
+    objects, planners : the campaign's cells, in display order.
+    campaign : provenance (seed, N, trial function, ...), copied verbatim.
+    """
+    cells: dict[str, Any] = {}
+    counts: dict[tuple[str, str], dict[str, int]] = {}
+    for obj in objects:
+        for pl in planners:
+            counts[obj, pl] = _counts(rows, obj, pl)
+            cell = _cell(counts[obj, pl])
+            paper = PAPER_TABLE2.get((obj, pl))
+            cell["paper"] = _cell(paper) if paper is not None else None
+            cells[cell_key(obj, pl)] = cell
+    fisher: dict[str, Any] = {}
+    if "nc" in planners and "random" in planners:
+        for obj in objects:
+            entry = {"campaign": _fisher(counts[obj, "nc"], counts[obj, "random"])}
+            if (obj, "nc") in PAPER_TABLE2:
+                entry["paper"] = _fisher(PAPER_TABLE2[obj, "nc"], PAPER_TABLE2[obj, "random"])
+            fisher[obj] = entry
+    errors = [{"trial_id": r["trial_id"], **(r.get("engine_error") or {"kind": "trial",
+               "message": "the trial reported outcome 'error'"})}
+              for r in rows if r["outcome"] == "error"]
+    for e in errors:
+        e.pop("detail", None)
+    return {"campaign": dict(campaign), "objects": list(objects), "planners": list(planners),
+            "confidence": CONFIDENCE, "cells": cells, "fisher": fisher, "errors": errors}
+
+
+# ------------------------------------------------------------------ formatting
+
+def _pct(x: float | None) -> str:
+    return "–" if x is None else f"{100 * x:.0f}%"
+
+
+def _fmt_prop(p: Mapping[str, Any]) -> str:
+    if p["n"] == 0:
+        return "–"
+    return f"{p['k']} ({_pct(p['rate'])}, {_pct(p['ci_low'])}–{_pct(p['ci_high'])})"
+
+
+def _fmt_p(f: Mapping[str, Any]) -> str:
+    if f["status"] != "ok":
+        return f"n/a ({f['reason']})"
+    return f"p = {f['p_value']:.3g}"
+
+
+def _layout_table(summary: Mapping[str, Any], source: str) -> list[str]:
+    objs, pls = summary["objects"], summary["planners"]
+    head = "| Object | " + " | ".join(f"{o} {p}" for o in objs for p in pls) + " |"
+    lines = [head, "|" + "---|" * (1 + len(objs) * len(pls))]
+    rows = list(OUTCOMES) if source == "campaign" else list(OUTCOMES[:-1])
+    for o in rows:
+        vals = []
+        for obj in objs:
+            for pl in pls:
+                cell = summary["cells"][cell_key(obj, pl)]
+                cell = cell if source == "campaign" else cell["paper"]
+                vals.append("–" if cell is None else _fmt_prop(cell["outcomes"][o]))
+        lines.append(f"| {ROW_LABELS[o]} | " + " | ".join(vals) + " |")
+    tot, ns = [], []
+    for obj in objs:
+        for pl in pls:
+            cell = summary["cells"][cell_key(obj, pl)]
+            cell = cell if source == "campaign" else cell["paper"]
+            tot.append("–" if cell is None else _fmt_prop(cell["total_success"]))
+            ns.append("–" if cell is None else str(cell["n"]))
+    lines.append("| **Total success** | " + " | ".join(tot) + " |")
+    lines.append("| n | " + " | ".join(ns) + " |")
+    return lines
+
+
+def table2_markdown(summary: Mapping[str, Any]) -> str:
+    """``table2.md``: our table, the paper's beside it, Fisher tests, errors."""
+    c = summary["campaign"]
+    out = ["# Table II — bin-picking outcomes per object × planner", "",
+           f"Campaign: {c.get('n_trials')} trials per cell, master seed {c.get('master_seed')}, "
+           f"trial function `{c.get('trial_fn')}`"
+           + (f", overrides {c.get('overrides')}" if c.get("overrides") else "") + ".",
+           f"Cells: count (rate, Wilson {int(100 * summary['confidence'])}% interval); "
+           "rates are over all finished trials of the cell, errors included.", "",
+           "## Reproduced (simulation)", ""]
+    out += _layout_table(summary, "campaign")
+    out += ["", "## Paper (real robot, Liu et al. Table II)", ""]
+    if any(summary["cells"][k]["paper"] is not None for k in summary["cells"]):
+        out += _layout_table(summary, "paper")
+    else:
+        out.append("The paper has no column for these objects/planners.")
+    if summary["fisher"]:
+        out += ["", "## NC vs random per object (two-sided Fisher exact test)", "",
+                "| Object | Total success (ours) | Fail (sliding) (ours) | "
+                "Total success (paper) | Fail (sliding) (paper) |", "|---|---|---|---|---|"]
+        for obj, f in summary["fisher"].items():
+            ours = f["campaign"]
+            paper = f.get("paper")
+            out.append(f"| {obj} | {_fmt_p(ours['total_success'])} | {_fmt_p(ours['fail_sliding'])} | "
+                       + (f"{_fmt_p(paper['total_success'])} | {_fmt_p(paper['fail_sliding'])} |"
+                          if paper else "– | – |"))
+    if summary["errors"]:
+        out += ["", f"## Errors ({len(summary['errors'])})", ""]
+        for e in summary["errors"][:50]:
+            out.append(f"- `{e['trial_id']}`: {e.get('kind')}: {e.get('message')}")
+        if len(summary["errors"]) > 50:
+            out.append(f"- … {len(summary['errors']) - 50} more in summary.json")
+    return "\n".join(out) + "\n"
+
+
+def table2_csv(summary: Mapping[str, Any]) -> str:
+    """``table2.csv``: one row per outcome (+ total success, n), per cell:
+    count, rate, Wilson low/high and the paper's count."""
+    objs, pls = summary["objects"], summary["planners"]
+    header = ["row"]
+    for obj in objs:
+        for pl in pls:
+            k = cell_key(obj, pl)
+            header += [f"{k} count", f"{k} rate", f"{k} ci_low", f"{k} ci_high", f"{k} paper"]
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+
+    def num(x: float | None) -> str:
+        return "" if x is None else f"{x:.4f}"
+
+    for o in list(OUTCOMES) + ["total_success"]:
+        line = [ROW_LABELS.get(o, "Total success")]
+        for obj in objs:
+            for pl in pls:
+                cell = summary["cells"][cell_key(obj, pl)]
+                p = cell["total_success"] if o == "total_success" else cell["outcomes"][o]
+                paper = cell["paper"]
+                pp = None if paper is None else (paper["total_success"] if o == "total_success"
+                                                  else paper["outcomes"][o])
+                line += [str(p["k"]), num(p["rate"]), num(p["ci_low"]), num(p["ci_high"]),
+                         "" if pp is None or o == "error" else str(pp["k"])]
+        w.writerow(line)
+    line = ["n"]
+    for obj in objs:
+        for pl in pls:
+            cell = summary["cells"][cell_key(obj, pl)]
+            line += [str(cell["n"]), "", "", "", "" if cell["paper"] is None else str(cell["paper"]["n"])]
+    w.writerow(line)
+    return buf.getvalue()
+
+
+def write_atomic(path: Path, text: str | bytes) -> None:
+    """Write *text* to *path* via a temporary file and rename."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    data = text.encode("utf-8") if isinstance(text, str) else text
+    with open(tmp, "wb") as f:
+        f.write(data)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def write_json(path: Path, obj: Any) -> None:
+    def clean(x: Any) -> Any:
+        if isinstance(x, float) and not math.isfinite(x):
+            return None
+        if isinstance(x, dict):
+            return {k: clean(v) for k, v in x.items()}
+        if isinstance(x, (list, tuple)):
+            return [clean(v) for v in x]
+        return x
+    write_atomic(path, json.dumps(clean(obj), indent=2, sort_keys=False) + "\n")

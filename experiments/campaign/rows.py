@@ -1,0 +1,171 @@
+"""The trial-function seam and the results-log row.
+
+A *trial function* is any importable callable, named by a path
+``"package.module:function"``, with the contract
+
+    fn(spec: TrialSpec) -> Mapping    # a TrialOutput
+
+where the returned mapping has
+
+``outcome`` : str, required
+    one of :data:`OUTCOMES`;
+``result`` : mapping, optional
+    the full JSON-serializable trial result (``TrialResult.to_dict()``);
+``grasp_metrics`` : mapping, optional
+    metrics of the chosen grasp, keys in :data:`METRIC_KEYS`, values float or
+    ``None`` (no grasp was chosen).
+
+The campaign's default trial function is
+:func:`experiments.campaign.station_adapter.run_station_trial`, which runs
+``station.trial.run_trial``.  Engine tests use cheap deterministic trial
+functions (``tests/campaign_fakes.py``) through the same seam: they check the
+engine (isolation, resume, determinism), not the physics.
+
+:func:`execute_trial` wraps one call: it never raises; an exception or an
+invalid output becomes an ``error`` row carrying the traceback.
+"""
+from __future__ import annotations
+
+import enum
+import importlib
+import json
+import math
+import os
+import time
+import traceback
+from typing import Any, Callable, Mapping
+
+from experiments.campaign.specs import TrialSpec
+
+#: The outcome taxonomy (DESIGN.md), in Table II's row order plus ``error``.
+OUTCOMES: tuple[str, ...] = ("success", "success_sliding", "fail_sliding",
+                             "fail_motion_planning", "error")
+
+#: Metrics of the chosen grasp that the campaign relates to the outcome.
+METRIC_KEYS: tuple[str, ...] = ("standard_fc", "nc_fc", "standard_vgws", "nc_vgws")
+
+#: Error kinds of an ``error`` row produced by the engine (not by the trial).
+ERROR_KINDS: tuple[str, ...] = ("exception", "invalid_output", "crash", "timeout", "lost")
+
+TrialFunction = Callable[[TrialSpec], Mapping[str, Any]]
+
+
+def resolve_trial_function(path: str) -> TrialFunction:
+    """Import ``"package.module:function"`` and return the callable.
+
+    Raises
+    ------
+    ValueError
+        If *path* is not of the form ``module:attribute`` or the attribute is
+        not callable.
+    ImportError, AttributeError
+        If the module or attribute does not exist.
+    """
+    module_name, sep, attr = path.partition(":")
+    if not sep or not module_name or not attr:
+        raise ValueError(f"trial function must be 'module:function', got {path!r}")
+    module = importlib.import_module(module_name)
+    fn = module
+    for part in attr.split("."):
+        fn = getattr(fn, part)
+    if not callable(fn):
+        raise ValueError(f"{path!r} is not callable")
+    return fn
+
+
+def base_row(spec: TrialSpec) -> dict[str, Any]:
+    """The identifying fields every row starts with."""
+    return {
+        "trial_id": spec.trial_id,
+        "object_name": spec.object_name,
+        "planner": spec.planner,
+        "index": spec.index,
+        "seed": spec.seed,
+        "master_seed": spec.master_seed,
+    }
+
+
+def error_row(spec: TrialSpec, kind: str, message: str, *, detail: str = "",
+              wall_time_s: float | None = None) -> dict[str, Any]:
+    """An ``error`` row produced by the engine (exception, crash, timeout...)."""
+    if kind not in ERROR_KINDS:
+        raise ValueError(f"unknown error kind {kind!r}")
+    row = base_row(spec)
+    row.update(outcome="error", result=None,
+               grasp_metrics={k: None for k in METRIC_KEYS},
+               engine_error={"kind": kind, "message": message, "detail": detail},
+               wall_time_s=wall_time_s, worker_pid=os.getpid())
+    return row
+
+
+def _metrics(raw: Any) -> dict[str, float | None]:
+    if raw is None:
+        return {k: None for k in METRIC_KEYS}
+    if not isinstance(raw, Mapping):
+        raise TypeError(f"grasp_metrics must be a mapping, got {type(raw).__name__}")
+    unknown = set(raw) - set(METRIC_KEYS)
+    if unknown:
+        raise ValueError(f"unknown grasp metric keys {sorted(unknown)}")
+    out: dict[str, float | None] = {}
+    for k in METRIC_KEYS:
+        v = raw.get(k)
+        if v is None:
+            out[k] = None
+        else:
+            f = float(v)
+            out[k] = f if math.isfinite(f) else None
+    return out
+
+
+def row_from_output(spec: TrialSpec, output: Any, wall_time_s: float) -> dict[str, Any]:
+    """Validate a trial function's output and build its row.
+
+    Raises
+    ------
+    TypeError, ValueError
+        If the output breaks the contract in this module's docstring.
+    """
+    if not isinstance(output, Mapping):
+        raise TypeError(f"trial function returned {type(output).__name__}, expected a mapping")
+    outcome = output.get("outcome")
+    if isinstance(outcome, enum.Enum):  # station.outcome.Outcome is a str enum
+        outcome = outcome.value
+    if outcome not in OUTCOMES:
+        raise ValueError(f"invalid outcome {outcome!r}; expected one of {OUTCOMES}")
+    result = output.get("result")
+    if result is not None and not isinstance(result, Mapping):
+        raise TypeError("'result' must be a mapping or None")
+    row = base_row(spec)
+    row.update(outcome=str(outcome), result=dict(result) if result is not None else None,
+               grasp_metrics=_metrics(output.get("grasp_metrics")),
+               engine_error=None, wall_time_s=wall_time_s, worker_pid=os.getpid())
+    json.dumps(row)  # raises TypeError/ValueError if not JSON-serializable
+    return row
+
+
+def execute_trial(fn: TrialFunction, spec: TrialSpec) -> dict[str, Any]:
+    """Run one trial; never raises (exceptions become ``error`` rows)."""
+    t0 = time.perf_counter()
+    try:
+        output = fn(spec)
+    except Exception as exc:  # noqa: BLE001 - isolation is the point
+        return error_row(spec, "exception", f"{type(exc).__name__}: {exc}",
+                         detail=traceback.format_exc(), wall_time_s=time.perf_counter() - t0)
+    wall = time.perf_counter() - t0
+    try:
+        return row_from_output(spec, output, wall)
+    except (TypeError, ValueError) as exc:
+        return error_row(spec, "invalid_output", f"{type(exc).__name__}: {exc}",
+                         detail=traceback.format_exc(), wall_time_s=wall)
+
+
+def row_key(row: Mapping[str, Any]) -> tuple:
+    """What must be identical between an interrupted-and-resumed campaign and an
+    uninterrupted one: id, seed, outcome, metrics and the trial's result with
+    wall-clock fields removed (worker pid and wall time differ legitimately)."""
+    result = row.get("result")
+    if isinstance(result, Mapping):
+        result = {k: v for k, v in result.items() if "wall" not in k}
+    return (row["trial_id"], row["seed"], row["outcome"],
+            json.dumps(row.get("grasp_metrics"), sort_keys=True),
+            json.dumps(result, sort_keys=True))

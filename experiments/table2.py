@@ -1,0 +1,298 @@
+"""``ncgrasp table2``: the Monte Carlo bin-picking campaign reproducing Table II.
+
+Runs objects × planners × N trials (default: doralogo, bottle, duck × nc,
+random × 10, as in the paper), every trial seeded from the master seed and
+its id (:mod:`experiments.campaign.specs`; NC and random share the seed of
+the same index — a paired comparison), on a local process pool or a Dask
+cluster (:mod:`experiments.executors`), logging each finished trial durably
+to ``OUT/trials.jsonl`` (:mod:`experiments.results_log`).  With ``--resume``
+the trials already logged are skipped, so an interrupted campaign (even
+``kill -9``) continues to exactly the uninterrupted result set.
+
+Outputs in ``OUT``: ``trials.jsonl``, ``table2.md``, ``table2.csv``,
+``summary.json``, ``table2.png``, ``metric_vs_outcome.md`` and the workers'
+stderr in ``OUT/logs/``.
+"""
+from __future__ import annotations
+
+import argparse
+import collections
+import os
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+from experiments.campaign.rows import OUTCOMES
+from experiments.campaign.specs import DEFAULT_OBJECTS, PLANNERS, TrialSpec, make_specs
+from experiments.errors import UsageError
+
+#: The trial function of a real campaign (see experiments.campaign.rows).
+DEFAULT_TRIAL_FN = "experiments.campaign.station_adapter:run_station_trial"
+
+#: Objects named by the models package contract (docs/interfaces.md); used
+#: only if ``models.objects`` cannot be imported.
+_INTERFACE_OBJECTS = ("duck", "bottle", "doralogo", "box", "cylinder")
+
+_SHORT = {"success": "S", "success_sliding": "s", "fail_sliding": "F",
+          "fail_motion_planning": "M", "error": "E"}
+
+
+def known_objects() -> tuple[str, ...]:
+    try:
+        from models.objects import names
+    except ImportError:
+        return _INTERFACE_OBJECTS
+    return tuple(names())
+
+
+@dataclass(frozen=True)
+class CampaignConfig:
+    """A campaign, validated by :func:`validate_config`.
+
+    Attributes
+    ----------
+    objects, planners : cells of the campaign.
+    n_trials : trials per cell (> 0).
+    master_seed : >= 0.
+    out : output directory.
+    workers : local worker processes (>= 1).
+    executor : ``"local"`` or ``"dask"``; ``scheduler`` is the Dask address.
+    resume : skip trial ids already in ``trials.jsonl``.
+    timeout_s : per-trial wall-time limit (s).
+    trial_fn : ``"module:function"`` trial function (the seam).
+    overrides : scenario overrides applied to every trial.
+    """
+
+    objects: tuple[str, ...] = DEFAULT_OBJECTS
+    planners: tuple[str, ...] = PLANNERS
+    n_trials: int = 10
+    master_seed: int = 0
+    out: Path = Path("results/table2")
+    workers: int = 1
+    executor: str = "local"
+    scheduler: str | None = None
+    resume: bool = False
+    timeout_s: float = 900.0
+    trial_fn: str = DEFAULT_TRIAL_FN
+    overrides: tuple[str, ...] = field(default_factory=tuple)
+    connect_timeout_s: float = 10.0
+
+
+def validate_config(cfg: CampaignConfig) -> None:
+    """Raise :class:`UsageError` (one line) for a bad campaign."""
+    if cfg.trial_fn == DEFAULT_TRIAL_FN:
+        known = known_objects()
+        for o in cfg.objects:
+            if o not in known:
+                raise UsageError(f"unknown object {o!r}; choose from {', '.join(known)}")
+    for p in cfg.planners:
+        if p not in PLANNERS:
+            raise UsageError(f"unknown planner {p!r}; choose from {', '.join(PLANNERS)}")
+    if len(set(cfg.objects)) != len(cfg.objects) or len(set(cfg.planners)) != len(cfg.planners):
+        raise UsageError("objects and planners must not repeat")
+    if cfg.n_trials <= 0:
+        raise UsageError(f"--trials must be a positive integer, got {cfg.n_trials}")
+    if cfg.master_seed < 0:
+        raise UsageError(f"--seed must be >= 0, got {cfg.master_seed}")
+    if cfg.workers < 1:
+        raise UsageError(f"--workers must be >= 1, got {cfg.workers}")
+    if cfg.timeout_s <= 0:
+        raise UsageError(f"--timeout must be > 0 seconds, got {cfg.timeout_s}")
+    if cfg.executor not in ("local", "dask"):
+        raise UsageError(f"unknown executor {cfg.executor!r}; choose local or dask")
+    if cfg.executor == "dask" and not cfg.scheduler:
+        raise UsageError("--executor dask needs --scheduler ADDRESS (e.g. tcp://host:8786)")
+    if cfg.executor == "local" and cfg.scheduler:
+        raise UsageError("--scheduler is only used with --executor dask")
+    for o in cfg.overrides:
+        if "=" not in o:
+            raise UsageError(f"override {o!r} is not key=value")
+    _check_writable(cfg.out)
+
+
+def _check_writable(out: Path) -> None:
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".write-probe-", dir=out)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise UsageError(f"output directory {str(out)!r} is not writable: "
+                         f"{exc.strerror or exc}") from None
+
+
+@dataclass
+class CampaignRun:
+    """What :func:`run_campaign` produced."""
+
+    rows: list[dict[str, Any]]
+    new_rows: int
+    skipped: int
+    wall_time_s: float
+    outputs: dict[str, Path]
+    summary: dict[str, Any]
+
+
+def _load_previous(cfg: CampaignConfig, specs: Sequence[TrialSpec], log_path: Path) -> dict[str, dict]:
+    from experiments.results_log import read_rows, repair
+
+    if not log_path.exists() or log_path.stat().st_size == 0:
+        return {}
+    if not cfg.resume:
+        raise UsageError(f"{log_path} already holds results; pass --resume to continue that "
+                         "campaign or choose another --out")
+    rep = repair(log_path)
+    if rep.changed:
+        print(f"ncgrasp table2: repaired {log_path}: dropped a torn tail of {rep.torn_tail_bytes} "
+              f"bytes and {len(rep.dropped_lines)} corrupt line(s); {rep.kept} rows kept",
+              file=sys.stderr)
+    by_id = {s.trial_id: s for s in specs}
+    done = {}
+    for row in read_rows(log_path):
+        spec = by_id.get(row["trial_id"])
+        if spec is None:
+            continue
+        if row.get("seed") != spec.seed or row.get("master_seed") != spec.master_seed:
+            raise UsageError(f"{log_path}: trial {row['trial_id']} was run with master seed "
+                             f"{row.get('master_seed')}, not {spec.master_seed}; use another --out")
+        done[spec.trial_id] = row
+    return done
+
+
+def _make_executor(cfg: CampaignConfig):
+    from experiments.executors import DaskExecutor, LocalExecutor
+
+    if cfg.executor == "local":
+        return LocalExecutor(cfg.trial_fn, cfg.workers, cfg.timeout_s, log_dir=cfg.out / "logs")
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        raise UsageError("--executor dask needs the 'cluster' extra: "
+                         "python -m pip install 'ncgrasp[cluster]'") from None
+    try:
+        return DaskExecutor(cfg.trial_fn, cfg.scheduler, cfg.timeout_s, cfg.connect_timeout_s)
+    except OSError as exc:
+        raise UsageError(str(exc).splitlines()[0]) from None
+
+
+def _tally_text(tally: dict[str, collections.Counter], cells: Sequence[str]) -> str:
+    return " ".join(f"{c}:" + "".join(f"{_SHORT[o]}{tally[c][o]}" for o in OUTCOMES if tally[c][o])
+                    for c in cells if tally[c])
+
+
+def run_campaign(cfg: CampaignConfig, progress: bool = True) -> CampaignRun:
+    """Run (or resume) a campaign and write all its outputs.
+
+    Raises
+    ------
+    UsageError
+        For a bad configuration or an out directory holding another campaign.
+    """
+    from tqdm import tqdm
+
+    from experiments.results_log import LOG_NAME, ResultsLog
+
+    validate_config(cfg)
+    t0 = time.perf_counter()
+    specs = make_specs(cfg.objects, cfg.planners, cfg.n_trials, cfg.master_seed, cfg.overrides)
+    log_path = cfg.out / LOG_NAME
+    done = _load_previous(cfg, specs, log_path)
+    todo = [s for s in specs if s.trial_id not in done]
+    cells = [f"{o}/{p}" for o in cfg.objects for p in cfg.planners]
+    tally: dict[str, collections.Counter] = {c: collections.Counter() for c in cells}
+    for row in done.values():
+        tally[f"{row['object_name']}/{row['planner']}"][row["outcome"]] += 1
+    if todo and cfg.trial_fn == DEFAULT_TRIAL_FN:
+        from experiments.campaign.station_adapter import prepare_campaign
+
+        prepare_campaign(cfg.objects, cfg.planners, cfg.overrides)
+    new_rows = 0
+    bar = tqdm(total=len(specs), initial=len(done), desc="table2", unit="trial",
+               disable=not progress, dynamic_ncols=True, file=sys.stderr)
+    if todo:
+        executor = _make_executor(cfg)
+        try:
+            with ResultsLog(log_path) as log:
+                for row in executor.run(todo):
+                    log.append(row)
+                    done[row["trial_id"]] = row
+                    new_rows += 1
+                    tally[f"{row['object_name']}/{row['planner']}"][row["outcome"]] += 1
+                    bar.set_postfix_str(_tally_text(tally, cells), refresh=False)
+                    bar.update(1)
+        finally:
+            bar.close()
+            executor.close()
+    else:
+        bar.close()
+    rows = [done[s.trial_id] for s in specs if s.trial_id in done]
+    outputs, summary = write_outputs(cfg, rows)
+    return CampaignRun(rows, new_rows, len(specs) - len(todo), time.perf_counter() - t0,
+                       outputs, summary)
+
+
+def write_outputs(cfg: CampaignConfig, rows: list[dict[str, Any]]) -> tuple[dict[str, Path], dict]:
+    """Write table2.md/.csv/.png, summary.json, metric_vs_outcome.md from *rows*."""
+    from experiments.campaign.metric_outcome import metric_vs_outcome, metric_vs_outcome_markdown
+    from experiments.campaign.plot import plot_table2
+    from experiments.campaign.report import summarize, table2_csv, table2_markdown, write_atomic, write_json
+
+    campaign = {"n_trials": cfg.n_trials, "master_seed": cfg.master_seed, "trial_fn": cfg.trial_fn,
+                "overrides": list(cfg.overrides), "n_rows": len(rows),
+                "complete": len(rows) == cfg.n_trials * len(cfg.objects) * len(cfg.planners),
+                "seed_pairing": "NC and random trials with the same index share one seed"}
+    summary = summarize(rows, cfg.objects, cfg.planners, campaign)
+    mvo = metric_vs_outcome(rows, cfg.planners)
+    summary["metric_vs_outcome"] = mvo
+    out = cfg.out
+    paths = {name: out / name for name in ("table2.md", "table2.csv", "summary.json", "table2.png",
+                                           "metric_vs_outcome.md", "trials.jsonl")}
+    write_atomic(paths["table2.md"], table2_markdown(summary))
+    write_atomic(paths["table2.csv"], table2_csv(summary))
+    write_json(paths["summary.json"], summary)
+    write_atomic(paths["metric_vs_outcome.md"], metric_vs_outcome_markdown(mvo, len(rows)))
+    plot_table2(summary, paths["table2.png"])
+    return paths, summary
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    cpu = os.cpu_count() or 1
+    parser.add_argument("--objects", nargs="+", default=list(DEFAULT_OBJECTS), metavar="OBJ",
+                        help="objects (default: %(default)s)")
+    parser.add_argument("--planners", nargs="+", default=list(PLANNERS), metavar="PLANNER",
+                        help="planners (default: %(default)s)")
+    parser.add_argument("--trials", type=int, default=10, metavar="N",
+                        help="trials per object × planner (default: 10, as in the paper)")
+    parser.add_argument("--seed", type=int, default=0, metavar="S", help="master seed (default: 0)")
+    parser.add_argument("--workers", type=int, default=cpu, metavar="W",
+                        help=f"local worker processes (default: all cores = {cpu})")
+    parser.add_argument("--executor", choices=("local", "dask"), default="local")
+    parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                        help="Dask scheduler address for --executor dask")
+    parser.add_argument("--resume", action="store_true",
+                        help="skip trials already in OUT/trials.jsonl")
+    parser.add_argument("--out", type=Path, default=Path("results/table2"), metavar="DIR")
+    parser.add_argument("--timeout", type=float, default=900.0, metavar="SECONDS",
+                        help="per-trial wall-time limit; a trial over it is an error (default: 900)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="scenario override applied to every trial of both planners")
+    parser.add_argument("--trial-fn", default=DEFAULT_TRIAL_FN, metavar="MODULE:FUNCTION",
+                        help="trial function (default: the Drake station); the engine's seam")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    cfg = CampaignConfig(objects=tuple(args.objects), planners=tuple(args.planners),
+                         n_trials=args.trials, master_seed=args.seed, out=args.out,
+                         workers=args.workers, executor=args.executor, scheduler=args.scheduler,
+                         resume=args.resume, timeout_s=args.timeout, trial_fn=args.trial_fn,
+                         overrides=tuple(args.overrides))
+    res = run_campaign(cfg, progress=not args.no_progress)
+    n_err = sum(r["outcome"] == "error" for r in res.rows)
+    names = ", ".join(str(p) for p in res.outputs.values())
+    print(f"table2: {len(res.rows)} trials ({res.new_rows} run, {res.skipped} resumed, "
+          f"{n_err} errors) in {res.wall_time_s:.1f} s -> {names}")
+    return 0
