@@ -272,6 +272,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--executor", choices=("local", "dask"), default="local")
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="Dask scheduler address for --executor dask")
+    parser.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
+                        help="how long to wait for the Dask scheduler (default: 10)")
     parser.add_argument("--resume", action="store_true",
                         help="skip trials already in OUT/trials.jsonl")
     parser.add_argument("--out", type=Path, default=Path("results/table2"), metavar="DIR")
@@ -289,7 +291,7 @@ def run(args: argparse.Namespace) -> int:
                          n_trials=args.trials, master_seed=args.seed, out=args.out,
                          workers=args.workers, executor=args.executor, scheduler=args.scheduler,
                          resume=args.resume, timeout_s=args.timeout, trial_fn=args.trial_fn,
-                         overrides=tuple(args.overrides))
+                         overrides=tuple(args.overrides), connect_timeout_s=args.connect_timeout)
     res = run_campaign(cfg, progress=not args.no_progress)
     n_err = sum(r["outcome"] == "error" for r in res.rows)
     names = ", ".join(str(p) for p in res.outputs.values())

@@ -1,0 +1,63 @@
+"""Table II summary from synthetic rows: counts, rates, intervals, Fisher
+tables, the paper's column beside ours, metric-vs-outcome n/a handling."""
+import pytest
+
+from experiments.campaign.metric_outcome import metric_vs_outcome, metric_vs_outcome_markdown
+from experiments.campaign.paper import PAPER_TABLE2
+from experiments.campaign.report import summarize, table2_markdown
+from experiments.stats import fisher_2x2, wilson
+
+
+def _rows(spec):
+    """spec: {(obj, planner): [outcome, ...]} -> rows with a metric = index."""
+    rows = []
+    for (obj, pl), outs in spec.items():
+        for i, o in enumerate(outs):
+            m = None if o in ("fail_motion_planning", "error") else float(i)
+            rows.append({"trial_id": f"{obj}/{pl}/{i:04d}", "object_name": obj, "planner": pl,
+                         "index": i, "outcome": o, "engine_error": None if o != "error" else
+                         {"kind": "crash", "message": "worker died", "detail": "..."},
+                         "grasp_metrics": {k: m for k in ("standard_fc", "nc_fc", "standard_vgws", "nc_vgws")}})
+    return rows
+
+
+def test_counts_rates_intervals_and_fisher():
+    rows = _rows({("duck", "nc"): ["success"] * 6 + ["success_sliding", "fail_sliding", "error", "fail_motion_planning"],
+                  ("duck", "random"): ["success"] * 3 + ["fail_sliding"] * 5 + ["fail_motion_planning"] * 2})
+    s = summarize(rows, ["duck"], ["nc", "random"], {"n_trials": 10})
+    nc = s["cells"]["duck/nc"]
+    assert nc["n"] == 10  # the error is counted, not dropped
+    assert sum(p["k"] for p in nc["outcomes"].values()) == 10
+    assert sum(p["rate"] for p in nc["outcomes"].values()) == pytest.approx(1.0)
+    assert nc["total_success"]["k"] == 7
+    w = wilson(7, 10)
+    assert (nc["total_success"]["ci_low"], nc["total_success"]["ci_high"]) == (w.low, w.high)
+    f = s["fisher"]["duck"]["campaign"]
+    assert f["total_success"]["table"] == [[7, 3], [3, 7]]
+    assert f["total_success"]["p_value"] == pytest.approx(fisher_2x2(7, 3, 3, 7).p_value)
+    assert f["fail_sliding"]["table"] == [[1, 9], [5, 5]]
+    paper = s["fisher"]["duck"]["paper"]["fail_sliding"]["table"]
+    assert paper == [[3, 7], [4, 6]]
+    assert nc["paper"]["outcomes"]["success"]["k"] == PAPER_TABLE2["duck", "nc"]["success"]
+    assert s["errors"] == [{"trial_id": "duck/nc/0008", "kind": "crash", "message": "worker died"}]
+    md = table2_markdown(s)
+    for label in ("Success (sliding)", "Fail (motion planning)", "Error", "Paper", "Fisher"):
+        assert label in md
+
+
+def test_objects_without_paper_column_and_single_planner():
+    rows = _rows({("box", "nc"): ["success", "success"]})
+    s = summarize(rows, ["box"], ["nc"], {})
+    assert s["cells"]["box/nc"]["paper"] is None and s["fisher"] == {}
+    assert "no column" in table2_markdown(s)
+
+
+def test_metric_vs_outcome_perfect_ranking_and_one_class_na():
+    # success rows get high metrics (indices 2..5), failures low (0, 1): AUC 1
+    rows = _rows({("duck", "nc"): ["fail_sliding", "fail_sliding", "success", "success", "success", "success"],
+                  ("duck", "random"): ["success", "success_sliding", "fail_motion_planning"]})
+    r = metric_vs_outcome(rows, ["nc", "random"])
+    assert r["nc"]["nc_fc"]["auc"] == pytest.approx(1.0)
+    assert r["random"]["nc_fc"]["status"] == "n/a" and "one class" in r["random"]["nc_fc"]["reason"]
+    md = metric_vs_outcome_markdown(r, len(rows))
+    assert "n/a (only one class" in md
