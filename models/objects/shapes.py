@@ -1,0 +1,119 @@
+"""Constructive geometry of the five test objects (manifold3d CSG).
+
+Each builder returns a :class:`manifold3d.Manifold` in the object frame O
+(metres; origin at the centre of the footprint on the resting face, +z up)
+and the concavity probe points of the object. A probe lies in a concave
+region: outside the solid but inside its convex hull, so a collision
+geometry that "fills" the concavity (like the convex hull would) contains it.
+
+Only :mod:`models.objects.generate` imports this module (it needs the
+``models`` extra: manifold3d).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from manifold3d import CrossSection, Manifold
+
+#: Circular segments of a full circle (controls the triangle count).
+SEGMENTS = 48
+
+
+@dataclass(frozen=True)
+class Shape:
+    """A solid and its concavity probes.
+
+    Attributes
+    ----------
+    solid : Manifold
+        The object, in O [m].
+    probes : tuple of (3,) tuples
+        Points p_OP in the concavities [m] (empty for convex objects).
+    concave : bool
+        Whether the object is meant to have negative-curvature regions.
+    """
+
+    solid: Manifold
+    probes: tuple[tuple[float, float, float], ...]
+    concave: bool
+
+
+def _ellipsoid(center, semi_axes, segments: int = SEGMENTS) -> Manifold:
+    return Manifold.sphere(1.0, segments).scale(tuple(semi_axes)).translate(tuple(center))
+
+
+def duck() -> Shape:
+    """A rubber-duck shape: ellipsoid body (flat bottom), neck, head, beak, tail.
+
+    Concavity: the neck, a 1 cm tall waist (radius 12 mm) between the body
+    (top at z ~ 45 mm) and the head (sphere r = 21 mm centred at z = 72 mm).
+    """
+    body_c = (0.0, 0.0, 0.021)
+    body = _ellipsoid(body_c, (0.045, 0.032, 0.027), 64)
+    neck = Manifold.cylinder(0.030, 0.012, 0.012, SEGMENTS).translate((0.022, 0.0, 0.035))
+    head = _ellipsoid((0.024, 0.0, 0.072), (0.021, 0.021, 0.021), SEGMENTS)
+    beak = _ellipsoid((0.046, 0.0, 0.067), (0.014, 0.010, 0.005), 32)
+    tail = _ellipsoid((-0.042, 0.0, 0.033), (0.012, 0.009, 0.009), 32)
+    solid = Manifold.batch_boolean([body, neck, head, beak, tail], _union())
+    solid = solid.trim_by_plane((0.0, 0.0, 1.0), 0.0)  # flat bottom at z = 0
+    probes = ((0.022, 0.0165, 0.050), (0.022, -0.0165, 0.050))
+    return Shape(solid, probes, True)
+
+
+def bottle() -> Shape:
+    """A bottle: cylinder body, rounded shoulder, neck (r = 12 mm) and a cap ring (r = 16 mm).
+
+    Concavity: the neck between the shoulder (z < 88 mm) and the cap ring
+    (z > 102 mm).
+    """
+    r_body, r_neck, r_cap = 0.030, 0.012, 0.016
+    z_shoulder, z_neck, z_cap0, z_cap1 = 0.064, 0.088, 0.102, 0.114
+    profile = [(0.0, 0.0), (r_body - 0.003, 0.0), (r_body, 0.003), (r_body, z_shoulder)]
+    for t in np.linspace(0.0, np.pi / 2, 9)[1:]:
+        profile.append((r_neck + (r_body - r_neck) * np.cos(t), z_shoulder + (z_neck - z_shoulder) * np.sin(t)))
+    profile += [(r_neck, z_cap0), (r_cap, z_cap0 + 0.001), (r_cap, z_cap1 - 0.001),
+                (r_cap - 0.001, z_cap1), (0.0, z_cap1)]
+    xsec = CrossSection([[(float(r), float(z)) for r, z in profile]])
+    # revolve() sweeps the cross-section's (x, y) = (r, z) about the y axis and
+    # puts it along z; it yields the solid of revolution about z.
+    solid = Manifold.revolve(xsec, 64)
+    probes = ((0.0165, 0.0, 0.095), (-0.0165, 0.0, 0.095), (0.0, 0.0165, 0.095))
+    return Shape(solid, probes, True)
+
+
+def doralogo() -> Shape:
+    """An eight: union of two overlapping discs (r = 28 mm, centres 42 mm apart) extruded 25 mm.
+
+    Concavity: the waist at x = 0 (half-width 18.5 mm).
+    """
+    r, dx, thickness = 0.028, 0.021, 0.025
+    discs = CrossSection.circle(r, 96).translate((-dx, 0.0)) + CrossSection.circle(r, 96).translate((dx, 0.0))
+    solid = Manifold.extrude(discs, thickness).refine_to_length(0.006)
+    probes = ((0.0, 0.024, thickness / 2), (0.0, -0.024, thickness / 2))
+    return Shape(solid, probes, True)
+
+
+def box() -> Shape:
+    """A box 80 x 60 x 50 mm (convex control object), faces refined to <= 8 mm edges."""
+    solid = Manifold.cube((0.080, 0.060, 0.050), True).translate((0.0, 0.0, 0.025))
+    return Shape(solid.refine_to_length(0.008), (), False)
+
+
+def cylinder() -> Shape:
+    """A cylinder r = 30 mm, height 90 mm (convex control object)."""
+    solid = Manifold.cylinder(0.090, 0.030, 0.030, 64).refine_to_length(0.010)
+    return Shape(solid, (), False)
+
+
+def _union():
+    from manifold3d import OpType
+    return OpType.Add
+
+
+BUILDERS = {"duck": duck, "bottle": bottle, "doralogo": doralogo, "box": box, "cylinder": cylinder}
+
+#: Stated densities [kg/m^3] the masses come from: a rubber duck (hollow
+#: vinyl, effective solid density), a partly filled plastic bottle, a 3D-printed
+#: PLA logo (~50 % infill), a cardboard box of goods, a solid wooden cylinder.
+DENSITIES = {"duck": 250.0, "bottle": 600.0, "doralogo": 650.0, "box": 300.0, "cylinder": 600.0}
