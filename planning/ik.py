@@ -1,0 +1,245 @@
+"""Collision-aware inverse kinematics of the lifter + arm (base fixed).
+
+:class:`ArmIk` solves for the positions of a set of *active* joints (the
+lifter and the six UR5 joints) so that a frame E of the hand reaches a pose
+``X_WE`` within a position box and an orientation cone, subject to joint
+limits and a minimum-distance (collision) constraint between all collision
+geometries that are not filtered. Every other joint (the mobile base, the
+fingers, the object's floating joint) is locked in the given context, which
+Drake's ``InverseKinematics`` honours (locked joints stay at their values).
+
+The caller decides which contacts are intended: the station's IK context
+filters collisions between the fingers and the object (a grasp touches the
+object on purpose), while the palm, the arm, bin, tray and floor stay
+checked.
+
+Each solve tries the current configuration as the first initial guess and
+then ``num_seeds`` random guesses inside the joint limits (seeded
+``numpy.random.Generator``), with a quadratic cost pulling the solution to
+the current configuration; among the feasible solutions the one nearest the
+current configuration is returned.
+"""
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+from typing import Optional, Sequence
+
+import numpy as np
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.inverse_kinematics import InverseKinematics
+from pydrake.solvers import SnoptSolver, Solve
+
+
+class IkStatus(str, enum.Enum):
+    SOLVED = "solved"
+    NO_SOLUTION = "no_solution"
+    OUT_OF_REACH = "out_of_reach"
+
+
+@dataclass(frozen=True)
+class IkConfig:
+    """Tolerances of the IK problem.
+
+    Attributes
+    ----------
+    position_tolerance : float
+        m, half-width of the box around the target position (per axis).
+    orientation_tolerance : float
+        rad, max rotation angle between the achieved and desired orientation.
+    min_distance : float
+        m, lower bound on the signed distance of every unfiltered geometry pair.
+    influence_distance : float
+        m, pairs farther than this are ignored by the distance constraint.
+    num_seeds : int
+        Random restarts in addition to the current configuration.
+    """
+
+    position_tolerance: float = 0.0005
+    orientation_tolerance: float = math.radians(0.3)
+    min_distance: float = 0.005
+    influence_distance: float = 0.03
+    num_seeds: int = 4
+
+    def __post_init__(self):
+        if self.position_tolerance <= 0 or self.orientation_tolerance <= 0:
+            raise ValueError("IK tolerances must be > 0")
+        if self.influence_distance <= self.min_distance:
+            raise ValueError("influence_distance must exceed min_distance")
+        if self.num_seeds < 0:
+            raise ValueError("num_seeds must be >= 0")
+
+
+@dataclass(frozen=True)
+class IkResult:
+    """Outcome of one IK solve.
+
+    Attributes
+    ----------
+    status : IkStatus
+    q_active : (k,) float or None
+        Positions of the active joints (in ``ArmIk.active_joints`` order).
+    position_error : float
+        m, achieved ``|p_WE - p_WE_desired|`` (nan when unsolved).
+    angle_error : float
+        rad, achieved rotation error (nan when unsolved).
+    """
+
+    status: IkStatus
+    q_active: Optional[np.ndarray]
+    position_error: float = math.nan
+    angle_error: float = math.nan
+
+    @property
+    def ok(self) -> bool:
+        return self.status is IkStatus.SOLVED
+
+
+class ArmIk:
+    """IK for a set of active single-dof joints of a plant inside a diagram.
+
+    Parameters
+    ----------
+    plant : MultibodyPlant
+        Finalized, connected to a SceneGraph in a diagram (for distance queries).
+    active_joints : sequence of Joint
+        Single-dof joints solved for (e.g. lifter + UR5), in output order.
+    ee_frame : Frame
+        The frame E whose pose is constrained.
+    config : IkConfig
+    reach_origin_frame : Frame, optional
+        With ``reach``: targets farther than ``reach`` from this frame's origin
+        are rejected without solving (a cheap necessary condition).
+    reach : float, optional
+        m.
+    """
+
+    def __init__(self, plant, active_joints: Sequence, ee_frame, config: IkConfig,
+                 reach_origin_frame=None, reach: Optional[float] = None):
+        self._plant = plant
+        self._joints = list(active_joints)
+        for j in self._joints:
+            if j.num_positions() != 1:
+                raise ValueError(f"active joint {j.name()} must have one position")
+        self._idx = np.array([j.position_start() for j in self._joints], dtype=int)
+        self._ee = ee_frame
+        self._config = config
+        self._reach_frame = reach_origin_frame
+        self._reach = reach
+        self._lower = np.array([j.position_lower_limits()[0] for j in self._joints])
+        self._upper = np.array([j.position_upper_limits()[0] for j in self._joints])
+        self._solver = SnoptSolver() if SnoptSolver().available() and SnoptSolver().enabled() else None
+
+    @property
+    def active_joints(self) -> list:
+        return list(self._joints)
+
+    @property
+    def active_position_indices(self) -> np.ndarray:
+        return self._idx.copy()
+
+    def lock_inactive(self, plant_context) -> None:
+        """Lock every joint except the active ones in ``plant_context`` (the IK context)."""
+        active = {int(j.index()) for j in self._joints}
+        for i in range(self._plant.num_joints()):
+            joint = self._plant.get_joint(_joint_index(i))
+            if joint.num_positions() == 0 or int(joint.index()) in active:
+                continue
+            joint.Lock(plant_context)
+
+    def fk(self, plant_context, q_active: np.ndarray) -> RigidTransform:
+        """Pose X_WE of the end-effector frame with the active joints at ``q_active``."""
+        q = self._plant.GetPositions(plant_context)
+        q[self._idx] = q_active
+        self._plant.SetPositions(plant_context, q)
+        return self._ee.CalcPoseInWorld(plant_context)
+
+    def min_distance(self, plant_context, q_active: np.ndarray) -> float:
+        """Smallest signed distance of unfiltered geometry pairs within the influence distance.
+
+        Returns ``+inf`` when no pair is nearer than the influence distance.
+        """
+        q = self._plant.GetPositions(plant_context)
+        q[self._idx] = q_active
+        self._plant.SetPositions(plant_context, q)
+        query = self._plant.get_geometry_query_input_port().Eval(plant_context)
+        pairs = query.ComputeSignedDistancePairwiseClosestPoints(self._config.influence_distance)
+        return min((p.distance for p in pairs), default=math.inf)
+
+    def solve(self, plant_context, X_WE: RigidTransform, q_current: np.ndarray,
+              rng: np.random.Generator, collision: bool = True) -> IkResult:
+        """Solve for the active joints.
+
+        Parameters
+        ----------
+        plant_context : Context
+            The IK context (inactive joints locked, object at its perceived pose).
+            Its positions are modified.
+        X_WE : RigidTransform
+            Desired pose of E in W.
+        q_current : (k,) float
+            Current active-joint positions: first initial guess and cost target.
+        rng : numpy.random.Generator
+            Source of the random restarts.
+        collision : bool
+            Add the minimum-distance constraint.
+        """
+        q_current = np.asarray(q_current, dtype=float).reshape(len(self._joints))
+        if self._reach_frame is not None and self._reach is not None:
+            p0 = self._reach_frame.CalcPoseInWorld(plant_context).translation()
+            if np.linalg.norm(X_WE.translation() - p0) > self._reach:
+                return IkResult(IkStatus.OUT_OF_REACH, None)
+        cfg = self._config
+        q_full = self._plant.GetPositions(plant_context)
+        ik = InverseKinematics(self._plant, plant_context, with_joint_limits=True)
+        q = ik.q()
+        p = X_WE.translation()
+        tol = np.full(3, cfg.position_tolerance)
+        world = self._plant.world_frame()
+        ik.AddPositionConstraint(frameB=self._ee, p_BQ=np.zeros(3), frameA=world,
+                                 p_AQ_lower=p - tol, p_AQ_upper=p + tol)
+        ik.AddOrientationConstraint(frameAbar=world, R_AbarA=X_WE.rotation(),
+                                    frameBbar=self._ee, R_BbarB=RotationMatrix(),
+                                    theta_bound=cfg.orientation_tolerance)
+        if collision:
+            ik.AddMinimumDistanceLowerBoundConstraint(cfg.min_distance, cfg.influence_distance)
+        prog = ik.get_mutable_prog()
+        q_target = q_full.copy()
+        q_target[self._idx] = q_current
+        W = np.zeros((len(q_full), len(q_full)))
+        W[self._idx, self._idx] = 1.0
+        prog.AddQuadraticErrorCost(W, q_target, q)
+        guesses = [q_current] + [rng.uniform(self._lower, self._upper) for _ in range(cfg.num_seeds)]
+        best: Optional[IkResult] = None
+        best_cost = math.inf
+        for i, guess in enumerate(guesses):
+            q0 = q_full.copy()
+            q0[self._idx] = guess
+            result = self._solver.Solve(prog, q0, None) if self._solver else Solve(prog, q0)
+            if not result.is_success():
+                continue
+            q_sol = result.GetSolution(q)[self._idx]
+            if np.any(q_sol < self._lower - 1e-6) or np.any(q_sol > self._upper + 1e-6):
+                continue
+            X = self.fk(plant_context, q_sol)
+            pos_err = float(np.linalg.norm(X.translation() - p))
+            ang_err = float(X.rotation().inverse().multiply(X_WE.rotation()).ToAngleAxis().angle())
+            if pos_err > math.sqrt(3) * cfg.position_tolerance + 1e-6 or ang_err > cfg.orientation_tolerance + 1e-6:
+                continue
+            cost = float(np.linalg.norm(q_sol - q_current))
+            if cost < best_cost:
+                best, best_cost = IkResult(IkStatus.SOLVED, q_sol, pos_err, ang_err), cost
+            if i == 0:
+                break  # the current configuration's own basin: nearest by construction
+        self._plant.SetPositions(plant_context, q_full)
+        return best if best is not None else IkResult(IkStatus.NO_SOLUTION, None)
+
+
+def _joint_index(i: int):
+    from pydrake.multibody.tree import JointIndex
+
+    return JointIndex(i)
+
+
+__all__ = ["ArmIk", "IkConfig", "IkResult", "IkStatus"]

@@ -1,0 +1,139 @@
+"""The commands a trial plays back into the station: a timeline held in the Context.
+
+A :class:`Timeline` holds, over simulated time, the desired positions and
+velocities of the active joints (lifter + UR5, a Drake ``PiecewisePolynomial``
+from the ruckig segments), the hand's piecewise-constant target positions and
+the finger torque limit. :class:`CommandSource` is a LeafSystem whose single
+abstract *parameter* is the current Timeline, so a trial replaces it in its
+own Context (nothing is stored in the system), and the same diagram serves
+any number of trials.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+
+@dataclass(frozen=True)
+class HandStep:
+    """From ``t_start`` on, the hand targets ``q`` (9,) rad (until the next step)."""
+
+    t_start: float
+    q: np.ndarray
+
+
+@dataclass(frozen=True)
+class Timeline:
+    """What the station is commanded to do over time.
+
+    Attributes
+    ----------
+    arm : PiecewisePolynomial or None
+        Desired active-joint positions (k,) over time; held at its end values
+        outside its time span. ``None`` = hold ``arm_hold``.
+    arm_hold : (k,) float
+        Positions held when ``arm`` is None.
+    base_q : (n_b,) float
+        Desired mobile-base positions (held).
+    hand : sequence of HandStep
+        Sorted by ``t_start``; before the first step the first step's target holds.
+    torque_limit : float
+        N m, per finger joint.
+    """
+
+    arm: object
+    arm_hold: np.ndarray
+    base_q: np.ndarray
+    hand: Sequence[HandStep]
+    torque_limit: float
+
+    def arm_state(self, t: float) -> np.ndarray:
+        """Desired [q; v] of the active joints at time ``t``."""
+        if self.arm is None:
+            q = np.asarray(self.arm_hold, dtype=float)
+            return np.concatenate([q, np.zeros_like(q)])
+        tc = min(max(t, self.arm.start_time()), self.arm.end_time())
+        q = self.arm.value(tc).ravel()
+        if t <= self.arm.start_time() or t >= self.arm.end_time():
+            v = np.zeros_like(q)
+        else:
+            v = self.arm.EvalDerivative(tc, 1).ravel()
+        return np.concatenate([q, v])
+
+    def hand_q(self, t: float) -> np.ndarray:
+        current = self.hand[0].q
+        for step in self.hand:
+            if t >= step.t_start:
+                current = step.q
+            else:
+                break
+        return np.asarray(current, dtype=float)
+
+
+class CommandSource(LeafSystem):
+    """Plays a :class:`Timeline` (abstract parameter 0) into the station's inputs.
+
+    Parameters
+    ----------
+    num_lifter : int
+        Active joints that belong to the lifter (first entries of the arm vector).
+    num_arm : int
+        UR5 joints (the remaining entries).
+    num_base : int
+        Base positions.
+    num_hand : int
+        Hand joints.
+    default : Timeline
+        The parameter's default value.
+
+    Ports
+    -----
+    outputs ``lifter_desired_state`` (2 num_lifter), ``ur5_desired_state`` (2 num_arm),
+    ``base_desired_state`` (2 num_base), ``hand_desired_state`` (2 num_hand),
+    ``hand_torque_limit`` (num_hand).
+    """
+
+    def __init__(self, num_lifter: int, num_arm: int, num_base: int, num_hand: int, default: Timeline):
+        super().__init__()
+        self._nl, self._na, self._nb, self._nh = num_lifter, num_arm, num_base, num_hand
+        self._param = self.DeclareAbstractParameter(AbstractValue.Make(default))
+        self.DeclareVectorOutputPort("lifter_desired_state", 2 * num_lifter, self._lifter)
+        self.DeclareVectorOutputPort("ur5_desired_state", 2 * num_arm, self._ur5)
+        self.DeclareVectorOutputPort("base_desired_state", 2 * num_base, self._base)
+        self.DeclareVectorOutputPort("hand_desired_state", 2 * num_hand, self._hand)
+        self.DeclareVectorOutputPort("hand_torque_limit", num_hand, self._limit)
+
+    def timeline(self, context) -> Timeline:
+        return context.get_abstract_parameter(self._param).get_value()
+
+    def set_timeline(self, context, timeline: Timeline) -> None:
+        context.get_mutable_abstract_parameter(self._param).set_value(timeline)
+
+    def _split(self, context):
+        x = self.timeline(context).arm_state(context.get_time())
+        k = self._nl + self._na
+        q, v = x[:k], x[k:]
+        return q, v
+
+    def _lifter(self, context, out: BasicVector):
+        q, v = self._split(context)
+        out.SetFromVector(np.concatenate([q[: self._nl], v[: self._nl]]))
+
+    def _ur5(self, context, out: BasicVector):
+        q, v = self._split(context)
+        out.SetFromVector(np.concatenate([q[self._nl:], v[self._nl:]]))
+
+    def _base(self, context, out: BasicVector):
+        q = np.asarray(self.timeline(context).base_q, dtype=float)
+        out.SetFromVector(np.concatenate([q, np.zeros_like(q)]))
+
+    def _hand(self, context, out: BasicVector):
+        q = self.timeline(context).hand_q(context.get_time())
+        out.SetFromVector(np.concatenate([q, np.zeros_like(q)]))
+
+    def _limit(self, context, out: BasicVector):
+        out.SetFromVector(np.full(self._nh, self.timeline(context).torque_limit))
