@@ -132,6 +132,7 @@ class CampaignRun:
     new_rows: int
     skipped: int
     wall_time_s: float
+    trials_wall_s: float
     outputs: dict[str, Path]
     summary: dict[str, Any]
 
@@ -212,6 +213,7 @@ def run_campaign(cfg: CampaignConfig, progress: bool = True) -> CampaignRun:
     new_rows = 0
     bar = tqdm(total=len(specs), initial=len(done), desc="table2", unit="trial",
                disable=not progress, dynamic_ncols=True, file=sys.stderr)
+    t_exec = time.perf_counter()
     if todo:
         executor = _make_executor(cfg)
         try:
@@ -228,10 +230,11 @@ def run_campaign(cfg: CampaignConfig, progress: bool = True) -> CampaignRun:
             executor.close()
     else:
         bar.close()
+    trials_wall = time.perf_counter() - t_exec
     rows = [done[s.trial_id] for s in specs if s.trial_id in done]
     outputs, summary = write_outputs(cfg, rows)
     return CampaignRun(rows, new_rows, len(specs) - len(todo), time.perf_counter() - t0,
-                       outputs, summary)
+                       trials_wall, outputs, summary)
 
 
 def write_outputs(cfg: CampaignConfig, rows: list[dict[str, Any]]) -> tuple[dict[str, Path], dict]:
