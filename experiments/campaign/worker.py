@@ -25,11 +25,28 @@ from experiments.campaign.rows import error_row, execute_trial, resolve_trial_fu
 from experiments.campaign.specs import TrialSpec
 
 
+def _die_with_parent() -> None:
+    """On Linux, get SIGKILL when the executor process dies (even by kill -9),
+    so no orphaned worker outlives a killed campaign."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+        import signal
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        PR_SET_PDEATHSIG = 1
+        libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if len(argv) != 1:
         print("usage: python -m experiments.campaign.worker MODULE:FUNCTION", file=sys.stderr)
         return 2
+    _die_with_parent()
     proto = os.fdopen(os.dup(1), "w", encoding="utf-8")
     os.dup2(2, 1)
     faulthandler.enable(file=sys.stderr)
