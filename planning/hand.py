@@ -1,0 +1,380 @@
+"""The Dora Hand's kinematics and a GraspIt!-style closing simulation, in numpy.
+
+The kinematic model is read ONCE from the same SDF the station simulates
+(:func:`models.hand_sdf_path`) through pydrake's parser — joint frames, axes
+and limits, the collision primitives of every body, and the ``tcp`` and pad
+frames — and turned into plain arrays (:class:`HandModel`).  Everything after
+that (forward kinematics, finger closing, contact extraction) is numpy, so the
+planners never touch Drake in their inner loop.
+
+Frames: ``H`` is the hand's ``palm`` body frame; ``O`` the object (mesh) frame;
+``X_OH`` the pose of the palm in ``O`` (4x4 homogeneous).  Fingers are
+numbered 0..2 in code (``finger1``..``finger3`` in the SDF), flanges 0..2
+(``flange1`` = proximal).  Joint vectors ``q`` have the 9 joints ordered
+finger-major: ``[finger1_joint1, finger1_joint2, finger1_joint3, finger2_joint1, ...]``
+(:attr:`HandModel.joint_names`).
+"""
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["HandModel", "load_hand_model", "rotation_about", "transform_points"]
+
+#: target spacing of the sample points on each collision primitive (m)
+DEFAULT_POINT_SPACING_M = 0.005
+
+
+def rotation_about(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Rotation matrices about a unit axis (Rodrigues).
+
+    Parameters
+    ----------
+    axis : (3,) float, unit
+    angles : (...,) float, radians
+
+    Returns
+    -------
+    (..., 3, 3) float
+    """
+    angles = np.asarray(angles, dtype=float)
+    k = np.asarray(axis, dtype=float)
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    s = np.sin(angles)[..., None, None]
+    c = np.cos(angles)[..., None, None]
+    return np.eye(3) + s * K + (1.0 - c) * (K @ K)
+
+
+def transform_points(X: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Apply poses X (..., 4, 4) to points p (n, 3) -> (..., n, 3)."""
+    return np.matmul(p, np.swapaxes(X[..., :3, :3], -1, -2)) + X[..., None, :3, 3]
+
+
+def _sample_box(size: np.ndarray, spacing: float) -> np.ndarray:
+    """Points on the surface of an axis-aligned box centred at 0, (n, 3)."""
+    axes = [np.linspace(-s / 2, s / 2, max(2, int(np.ceil(s / spacing)) + 1)) for s in size]
+    pts = []
+    for a in range(3):
+        b, c = [i for i in range(3) if i != a]
+        B, C = np.meshgrid(axes[b], axes[c], indexing="ij")
+        for sign in (-1.0, 1.0):
+            p = np.zeros((B.size, 3))
+            p[:, a] = sign * size[a] / 2
+            p[:, b] = B.ravel()
+            p[:, c] = C.ravel()
+            pts.append(p)
+    return np.unique(np.round(np.vstack(pts), 12), axis=0)
+
+
+def _sample_cylinder(radius: float, length: float, spacing: float, caps: str) -> np.ndarray:
+    """Points on a z-axis cylinder (caps='flat') or capsule (caps='round'), (n, 3)."""
+    n_around = max(8, int(np.ceil(2 * np.pi * radius / spacing)))
+    n_along = max(2, int(np.ceil(length / spacing)) + 1)
+    th = np.linspace(0, 2 * np.pi, n_around, endpoint=False)
+    z = np.linspace(-length / 2, length / 2, n_along)
+    T, Z = np.meshgrid(th, z, indexing="ij")
+    pts = [np.stack([radius * np.cos(T.ravel()), radius * np.sin(T.ravel()), Z.ravel()], axis=1)]
+    if caps == "flat":
+        for r in np.arange(spacing, radius, spacing):
+            n = max(6, int(np.ceil(2 * np.pi * r / spacing)))
+            t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+            for zc in (-length / 2, length / 2):
+                pts.append(np.stack([r * np.cos(t), r * np.sin(t), np.full(n, zc)], axis=1))
+        pts.append(np.array([[0, 0, -length / 2], [0, 0, length / 2]]))
+    else:
+        sph = _sample_sphere(radius, spacing)
+        pts.append(sph[sph[:, 2] > 0] + [0, 0, length / 2])
+        pts.append(sph[sph[:, 2] < 0] - [0, 0, length / 2])
+    return np.vstack(pts)
+
+
+def _sample_sphere(radius: float, spacing: float) -> np.ndarray:
+    """Fibonacci points on a sphere, (n, 3)."""
+    n = max(12, int(np.ceil(4 * np.pi * radius**2 / spacing**2)))
+    i = np.arange(n) + 0.5
+    phi = np.arccos(1 - 2 * i / n)
+    th = np.pi * (1 + 5**0.5) * i
+    return radius * np.stack([np.cos(th) * np.sin(phi), np.sin(th) * np.sin(phi), np.cos(phi)], axis=1)
+
+
+@dataclass(frozen=True)
+class PointCells:
+    """A one-level bounding-sphere hierarchy over a body's sample points.
+
+    Signed distance is 1-Lipschitz, so a cell whose centre is farther than its
+    radius from the object cannot touch it; only the points of the other cells
+    need evaluating.
+
+    Attributes
+    ----------
+    points : (n, 3) — the sample points, in the body frame
+    centers : (C, 3) — cell centres, in the body frame
+    radii : (C,) — cell radii (m)
+    members : (C, M) int — indices into ``points`` (short cells padded by repetition)
+    """
+
+    points: np.ndarray
+    centers: np.ndarray
+    radii: np.ndarray
+    members: np.ndarray
+
+    @classmethod
+    def build(cls, points: np.ndarray, cell_size: float = 0.012) -> "PointCells":
+        keys = np.floor(points / cell_size).astype(np.int64)
+        _, inv = np.unique(keys, axis=0, return_inverse=True)
+        inv = inv.reshape(-1)
+        groups = [np.flatnonzero(inv == c) for c in range(inv.max() + 1)]
+        M = max(len(g) for g in groups)
+        members = np.array([np.resize(g, M) for g in groups])
+        lo = np.array([points[g].min(axis=0) for g in groups])
+        hi = np.array([points[g].max(axis=0) for g in groups])
+        centers = 0.5 * (lo + hi)
+        radii = np.array([np.linalg.norm(points[g] - c, axis=1).max() for g, c in zip(groups, centers)])
+        return cls(points=points, centers=centers, radii=radii, members=members)
+
+    def min_gap(self, sdf, X: np.ndarray) -> np.ndarray:
+        """Smallest signed distance of the points placed at poses X.
+
+        Parameters
+        ----------
+        sdf : callable (..., 3) -> (...) — signed distance, in the frame of X's output
+        X : (N, 4, 4) — poses of the body
+
+        Returns
+        -------
+        (N,) float — exact where <= 0; a positive lower bound otherwise (m)
+        """
+        bound = sdf(transform_points(X, self.centers)) - self.radii      # (N, C)
+        n_idx, c_idx = np.nonzero(bound <= 0.0)
+        if len(n_idx):
+            P = self.points[self.members[c_idx]]                          # (K, M, 3)
+            W = np.matmul(P, np.swapaxes(X[n_idx, :3, :3], -1, -2)) + X[n_idx, None, :3, 3]
+            bound[n_idx, c_idx] = sdf(W).min(axis=1)
+        return bound.min(axis=1)
+
+
+@dataclass(frozen=True)
+class FingerChain:
+    """One finger's serial chain, all in numpy.
+
+    Attributes
+    ----------
+    X_PF : (k, 4, 4) — joint j's frame F on its parent body (palm for j=0,
+        flange j-1 otherwise), in the parent body frame
+    X_CM_inv : (k, 4, 4) — inverse of joint j's frame M on its child body
+    axes : (k, 3) — revolute axis of joint j, in F
+    lower, upper : (k,) — joint limits (rad)
+    points : tuple of k arrays (n_j, 3) — collision sample points of flange j, in its body frame
+    cells : tuple of k PointCells — the same points with their bounding spheres
+    X_B_pad : (k, 4, 4) — pad frame of flange j in its body frame (+z out of the pad, into the grasp)
+    """
+
+    X_PF: np.ndarray
+    X_CM_inv: np.ndarray
+    axes: np.ndarray
+    lower: np.ndarray
+    upper: np.ndarray
+    points: tuple
+    X_B_pad: np.ndarray
+    cells: tuple
+
+    @property
+    def n_joints(self) -> int:
+        return len(self.axes)
+
+    def link_poses(self, q: np.ndarray) -> np.ndarray:
+        """Poses of the flanges in the palm frame H.
+
+        Parameters
+        ----------
+        q : (..., k) float — this finger's joint angles (rad)
+
+        Returns
+        -------
+        X_HB : (..., k, 4, 4) float
+        """
+        q = np.asarray(q, dtype=float)
+        out = np.empty(q.shape[:-1] + (self.n_joints, 4, 4))
+        X = np.broadcast_to(np.eye(4), q.shape[:-1] + (4, 4))
+        for j in range(self.n_joints):
+            J = np.zeros(q.shape[:-1] + (4, 4))
+            J[..., :3, :3] = rotation_about(self.axes[j], q[..., j])
+            J[..., 3, 3] = 1.0
+            X = X @ self.X_PF[j] @ J @ self.X_CM_inv[j]
+            out[..., j, :, :] = X
+        return out
+
+
+@dataclass(frozen=True)
+class HandModel:
+    """Numpy kinematic model of the Dora Hand (read from its SDF).
+
+    Attributes
+    ----------
+    joint_names : tuple[str, ...] — the 9 joints, finger-major order
+    fingers : tuple[FingerChain, ...] — the 3 fingers
+    palm_points : (n, 3) — collision sample points of the palm, in H
+    palm_cells : PointCells — the same with bounding spheres
+    X_HT : (4, 4) — the ``tcp`` frame in H (+z approach, +x finger 1 → fingers 2/3)
+    sdf_path : str — the SDF it was read from
+    """
+
+    joint_names: tuple
+    fingers: tuple
+    palm_points: np.ndarray
+    palm_cells: PointCells
+    X_HT: np.ndarray
+    sdf_path: str
+
+    @property
+    def n_q(self) -> int:
+        return sum(f.n_joints for f in self.fingers)
+
+    def finger_slice(self, i: int) -> slice:
+        """Slice of finger i's joints in a full joint vector q."""
+        start = sum(f.n_joints for f in self.fingers[:i])
+        return slice(start, start + self.fingers[i].n_joints)
+
+    @property
+    def lower(self) -> np.ndarray:
+        return np.concatenate([f.lower for f in self.fingers])
+
+    @property
+    def upper(self) -> np.ndarray:
+        return np.concatenate([f.upper for f in self.fingers])
+
+    def link_poses(self, q: np.ndarray) -> np.ndarray:
+        """All flange poses in H: q (..., 9) -> (..., 3, k, 4, 4)."""
+        q = np.asarray(q, dtype=float)
+        return np.stack([f.link_poses(q[..., self.finger_slice(i)]) for i, f in enumerate(self.fingers)],
+                        axis=-4)
+
+    def pad_poses(self, q: np.ndarray) -> np.ndarray:
+        """All pad frames in H: q (..., 9) -> (..., 3, k, 4, 4)."""
+        X_HB = self.link_poses(q)
+        X_B_pad = np.stack([f.X_B_pad for f in self.fingers])
+        return X_HB @ X_B_pad
+
+    def all_points_H(self, q: np.ndarray) -> np.ndarray:
+        """Every collision sample point (palm and flanges) in H for one q (9,) -> (n, 3)."""
+        X_HB = self.link_poses(q)
+        pts = [self.palm_points]
+        for i, f in enumerate(self.fingers):
+            for j in range(f.n_joints):
+                pts.append(transform_points(X_HB[i, j], f.points[j]))
+        return np.vstack(pts)
+
+
+def _to_np(X) -> np.ndarray:
+    return np.asarray(X.GetAsMatrix4(), dtype=float)
+
+
+def _shape_points(shape, spacing: float) -> np.ndarray:
+    from pydrake.geometry import Box, Capsule, Cylinder, Sphere, Convex, Mesh
+
+    if isinstance(shape, Box):
+        return _sample_box(np.array([shape.width(), shape.depth(), shape.height()]), spacing)
+    if isinstance(shape, Cylinder):
+        return _sample_cylinder(shape.radius(), shape.length(), spacing, "flat")
+    if isinstance(shape, Capsule):
+        return _sample_cylinder(shape.radius(), shape.length(), spacing, "round")
+    if isinstance(shape, Sphere):
+        return _sample_sphere(shape.radius(), spacing)
+    if isinstance(shape, (Convex, Mesh)):
+        import trimesh
+
+        m = trimesh.load(shape.filename(), force="mesh")
+        m.apply_scale(shape.scale())
+        n = max(50, int(m.area / spacing**2))
+        return np.vstack([m.vertices, trimesh.sample.sample_surface(m, n, seed=0)[0]])
+    raise ValueError(f"hand SDF: unsupported collision shape {type(shape).__name__}")
+
+
+@functools.lru_cache(maxsize=4)
+def _load_cached(sdf_path: str, spacing: float) -> HandModel:
+    from pydrake.geometry import Role, SceneGraph
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import MultibodyPlant
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
+    parser = Parser(plant)
+    try:
+        import models
+
+        models.register_package(parser)
+    except Exception:  # the planner may be given an SDF outside the package
+        pass
+    (instance,) = parser.AddModels(sdf_path)
+    plant.Finalize()
+    inspector = scene_graph.model_inspector()
+
+    def body_points(body) -> np.ndarray:
+        fid = plant.GetBodyFrameIdOrThrow(body.index())
+        pts = []
+        for gid in inspector.GetGeometries(fid, Role.kProximity):
+            X_BG = _to_np(inspector.GetPoseInFrame(gid))
+            pts.append(transform_points(X_BG, _shape_points(inspector.GetShape(gid), spacing)))
+        if not pts:
+            raise ValueError(f"hand SDF {sdf_path}: body {body.name()} has no collision geometry")
+        return np.vstack(pts)
+
+    palm = plant.GetBodyByName("palm", instance)
+    fingers, names = [], []
+    i = 1
+    while plant.HasJointNamed(f"finger{i}_joint1", instance):
+        X_PF, X_CM_inv, axes, lo, hi, pts, pads = [], [], [], [], [], [], []
+        j = 1
+        parent = palm
+        while plant.HasJointNamed(f"finger{i}_joint{j}", instance):
+            joint = plant.GetJointByName(f"finger{i}_joint{j}", instance)
+            if joint.parent_body().index() != parent.index():
+                raise ValueError(f"hand SDF {sdf_path}: {joint.name()} is not attached to {parent.name()}")
+            child = joint.child_body()
+            X_PF.append(_to_np(joint.frame_on_parent().GetFixedPoseInBodyFrame()))
+            X_CM_inv.append(np.linalg.inv(_to_np(joint.frame_on_child().GetFixedPoseInBodyFrame())))
+            axes.append(np.asarray(joint.revolute_axis(), dtype=float))
+            lo.append(float(joint.position_lower_limits()[0]))
+            hi.append(float(joint.position_upper_limits()[0]))
+            pts.append(body_points(child))
+            pad = plant.GetFrameByName(f"finger{i}_pad{j}", instance)
+            if pad.body().index() != child.index():
+                raise ValueError(f"hand SDF {sdf_path}: finger{i}_pad{j} is not on {child.name()}")
+            pads.append(_to_np(pad.GetFixedPoseInBodyFrame()))
+            names.append(joint.name())
+            parent = child
+            j += 1
+        fingers.append(FingerChain(np.array(X_PF), np.array(X_CM_inv), np.array(axes), np.array(lo),
+                                   np.array(hi), tuple(pts), np.array(pads),
+                                   tuple(PointCells.build(p) for p in pts)))
+        i += 1
+    if not fingers:
+        raise ValueError(f"hand SDF {sdf_path}: no joints named finger1_joint1 ...")
+    tcp = plant.GetFrameByName("tcp", instance)
+    if tcp.body().index() != palm.index():
+        raise ValueError(f"hand SDF {sdf_path}: frame tcp is not on the palm")
+    palm_points = body_points(palm)
+    return HandModel(joint_names=tuple(names), fingers=tuple(fingers), palm_points=palm_points,
+                     palm_cells=PointCells.build(palm_points),
+                     X_HT=_to_np(tcp.GetFixedPoseInBodyFrame()), sdf_path=sdf_path)
+
+
+def load_hand_model(sdf_path: str | Path | None = None,
+                    point_spacing: float = DEFAULT_POINT_SPACING_M) -> HandModel:
+    """Read the hand's kinematic model from its SDF (cached per path).
+
+    Parameters
+    ----------
+    sdf_path : path, optional — default :func:`models.hand_sdf_path` (the station's hand)
+    point_spacing : float — spacing of the collision sample points (m)
+    """
+    if sdf_path is None:
+        import models
+
+        sdf_path = models.hand_sdf_path()
+    return _load_cached(str(Path(sdf_path).resolve()), float(point_spacing))
