@@ -1,7 +1,7 @@
 """How well each quality metric of the chosen grasp predicts success.
 
 For each metric in :data:`~experiments.campaign.rows.METRIC_KEYS` (standard
-Ferrari–Canny L1, NC Ferrari–Canny L1, standard V_GWS, NC V_GWS) the ROC AUC
+and NC Ferrari–Canny L1 and L∞, standard and NC V_GWS) the ROC AUC
 of the metric for *total success* (success or success_sliding) over the
 trials that executed a grasp (a metric value present: ``fail_motion_planning``
 and engine errors carry none), with a DeLong 95% interval; over all trials and
@@ -18,6 +18,8 @@ from experiments.stats import roc_auc
 METRIC_LABELS: dict[str, str] = {
     "standard_fc": "standard FC (Ferrari–Canny L1)",
     "nc_fc": "NC FC (Ferrari–Canny L1, expanded cones)",
+    "standard_fc_linf": "standard FC (Ferrari–Canny L∞)",
+    "nc_fc_linf": "NC FC (Ferrari–Canny L∞, expanded cones)",
     "standard_vgws": "standard V_GWS",
     "nc_vgws": "NC V_GWS",
 }

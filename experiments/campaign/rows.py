@@ -41,8 +41,11 @@ from experiments.campaign.specs import TrialSpec
 OUTCOMES: tuple[str, ...] = ("success", "success_sliding", "fail_sliding",
                              "fail_motion_planning", "error")
 
-#: Metrics of the chosen grasp that the campaign relates to the outcome.
-METRIC_KEYS: tuple[str, ...] = ("standard_fc", "nc_fc", "standard_vgws", "nc_vgws")
+#: Metrics of the chosen grasp that the campaign relates to the outcome:
+#: Ferrari–Canny epsilon (L1 and L-infinity) and V_GWS, standard and NC
+#: (expanded cones).
+METRIC_KEYS: tuple[str, ...] = ("standard_fc", "nc_fc", "standard_fc_linf", "nc_fc_linf",
+                                "standard_vgws", "nc_vgws")
 
 #: Error kinds of an ``error`` row produced by the engine (not by the trial).
 ERROR_KINDS: tuple[str, ...] = ("exception", "invalid_output", "crash", "timeout", "lost")
