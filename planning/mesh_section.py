@@ -1,0 +1,243 @@
+"""Directional curvature on a triangle mesh from plane sections.
+
+For a contact point p with outward normal n and a tangent direction v, the
+mesh is cut by the plane through p with normal ``q = n x v`` (the plane
+spanned by n and v). Starting from the face nearest p that the plane crosses,
+the section polyline is followed across shared edges in both directions (an
+exact, topological walk: consecutive section points lie on the edges the two
+faces share), until the arc length covers what the estimate needs.
+
+In the section plane the polyline is read as (s, z) = ((x - p) . v, (x - p) . n).
+The slope g'(sigma) at arc length sigma is the slope of the chord from the
+polyline point at sigma - W to the one at sigma + W, i.e. the mean tangent
+over a window of half-width W (the angle is clipped to +-85 degrees so a
+fold stays finite). kappa = (g'(sigma_h) - g'(sigma_0)) / h where sigma_0 is
+p's foot on the polyline and sigma_h the first point ahead with s = h.
+On a polygon inscribed in a circle the chord over a symmetric window is
+parallel to the circle's tangent at the window's centre, so coarse and fine
+tessellations of round shapes give nearly the same value.
+
+Only numpy is imported (the mesh is a trimesh.Trimesh).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+#: largest chord angle used for a slope, rad (a fold -> large but finite slope)
+MAX_CHORD_ANGLE = float(np.deg2rad(85.0))
+#: faces (nearest by centroid) examined to find the start face
+_N_CANDIDATES = 48
+#: default chord half-width W = max(h / 2, SPACING_FACTOR x longest nearby section segment)
+SPACING_FACTOR = 2.0
+_MAX_STEPS = 100000
+
+
+class _Topology:
+    """Edge/face incidence of a mesh (computed once per mesh and cached)."""
+
+    def __init__(self, mesh):
+        self.vertices = np.asarray(mesh.vertices, dtype=float)
+        self.faces = np.asarray(mesh.faces, dtype=int)
+        self.edges = np.asarray(mesh.edges_unique, dtype=int)  # (E, 2)
+        self.face_edges = np.asarray(mesh.faces_unique_edges, dtype=int)  # (F, 3)
+        E = self.edges.shape[0]
+        ef = np.full((E, 2), -1, dtype=int)
+        flat = self.face_edges.ravel()
+        face_of = np.repeat(np.arange(self.faces.shape[0]), 3)
+        order = np.argsort(flat, kind="stable")
+        flat_sorted = flat[order]
+        first = np.ones(flat_sorted.shape[0], dtype=bool)
+        first[1:] = flat_sorted[1:] != flat_sorted[:-1]
+        ef[flat_sorted[first], 0] = face_of[order][first]
+        second = ~first
+        ef[flat_sorted[second], 1] = face_of[order][second]
+        self.edge_faces = ef
+        self.centroids = self.vertices[self.faces].mean(axis=1)
+        self.edge_lengths = np.linalg.norm(self.vertices[self.edges[:, 1]] - self.vertices[self.edges[:, 0]], axis=1)
+
+
+_CACHE_KEY = "ncgrasp_section_topology"
+
+
+def topology(mesh) -> _Topology:
+    """Cached :class:`_Topology` of ``mesh`` (trimesh's cache drops it when the mesh changes)."""
+    cache = getattr(mesh, "_cache", None)
+    if cache is not None:
+        try:
+            topo = cache[_CACHE_KEY]  # verifies the mesh data is unchanged
+        except Exception:  # pragma: no cover - trimesh cache API changes
+            topo = None
+        if topo is not None:
+            return topo
+    topo = _Topology(mesh)
+    if cache is not None:
+        try:
+            cache[_CACHE_KEY] = topo
+        except Exception:  # pragma: no cover
+            pass
+    return topo
+
+
+def _segment_foot(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> tuple[float, float]:
+    """(distance of p to segment ab, parameter t in [0, 1] of the foot)."""
+    ab = b - a
+    L2 = float(ab @ ab)
+    t = 0.0 if L2 == 0.0 else float(np.clip((p - a) @ ab / L2, 0.0, 1.0))
+    return float(np.linalg.norm(a + t * ab - p)), t
+
+
+class _Plane:
+    def __init__(self, topo: _Topology, p: np.ndarray, q: np.ndarray):
+        self.topo = topo
+        d = (topo.vertices - p) @ q
+        self.pos = d >= 0.0  # symbolic perturbation: on-plane vertices count as positive
+        e = topo.edges
+        self.crossing = self.pos[e[:, 0]] != self.pos[e[:, 1]]
+        self.d = d
+
+    def point_on(self, edge: int) -> np.ndarray:
+        a, b = self.topo.edges[edge]
+        da, db = self.d[a], self.d[b]
+        t = da / (da - db)
+        va, vb = self.topo.vertices[a], self.topo.vertices[b]
+        return va + t * (vb - va)
+
+    def crossing_edges(self, face: int) -> list[int]:
+        return [int(e) for e in self.topo.face_edges[face] if self.crossing[e]]
+
+    def walk(self, face: int, edge: int, p: np.ndarray, reach: float) -> list[np.ndarray]:
+        """Section points from ``edge`` onwards, leaving ``face``, until ``reach`` arc length."""
+        pts = [self.point_on(edge)]
+        length = float(np.linalg.norm(pts[0] - p))
+        start_face = face
+        for _ in range(_MAX_STEPS):
+            if length >= reach:
+                break
+            f0, f1 = self.topo.edge_faces[edge]
+            nxt = f1 if f0 == face else f0
+            if nxt < 0 or nxt == start_face:
+                break
+            others = [e for e in self.crossing_edges(nxt) if e != edge]
+            if not others:
+                break
+            face, edge = int(nxt), others[0]
+            x = self.point_on(edge)
+            length += float(np.linalg.norm(x - pts[-1]))
+            pts.append(x)
+        return pts
+
+
+def _start(topo: _Topology, plane: _Plane, p: np.ndarray) -> tuple[int, list[int]] | None:
+    k = min(_N_CANDIDATES, topo.faces.shape[0])
+    dist = np.linalg.norm(topo.centroids - p, axis=1)
+    cand = np.argpartition(dist, k - 1)[:k] if k < dist.shape[0] else np.arange(dist.shape[0])
+    best = None
+    for f in cand[np.argsort(dist[cand])]:
+        ce = plane.crossing_edges(int(f))
+        if len(ce) != 2:
+            continue
+        dd, _ = _segment_foot(plane.point_on(ce[0]), plane.point_on(ce[1]), p)
+        if best is None or dd < best[0]:
+            best = (dd, int(f), ce)
+    return None if best is None else (best[1], best[2])
+
+
+def _interp(sig: np.ndarray, xy: np.ndarray, at: float) -> np.ndarray:
+    return np.array([np.interp(at, sig, xy[:, 0]), np.interp(at, sig, xy[:, 1])])
+
+
+def _slope(sig: np.ndarray, xy: np.ndarray, at: float, W: float) -> float:
+    a = _interp(sig, xy, at - W)
+    b = _interp(sig, xy, at + W)
+    ang = np.arctan2(b[1] - a[1], b[0] - a[0])
+    return float(np.tan(np.clip(ang, -MAX_CHORD_ANGLE, MAX_CHORD_ANGLE)))
+
+
+def section_polyline(mesh, point, normal, direction, reach: float):
+    """Section polyline through ``point`` in (s, z) coordinates, oriented so s increases at p.
+
+    Returns
+    -------
+    sz : (k, 2) float, polyline points (s along v, z along n), m.
+    sigma : (k,) float, arc length, 0 at p's foot on the polyline.
+    None if the plane does not cut the mesh near the point.
+    """
+    topo = topology(mesh)
+    p = np.asarray(point, dtype=float)
+    n = np.asarray(normal, dtype=float)
+    v = np.asarray(direction, dtype=float)
+    plane = _Plane(topo, p, np.cross(n, v) / np.linalg.norm(np.cross(n, v)))
+    st = _start(topo, plane, p)
+    if st is None:
+        return None
+    face, (ea, eb) = st
+    fwd = plane.walk(face, ea, p, reach)
+    bwd = plane.walk(face, eb, p, reach)
+    pts = np.array(bwd[::-1] + fwd)
+    sz = np.stack([(pts - p) @ v, (pts - p) @ n], axis=1)
+    seg = np.linalg.norm(np.diff(sz, axis=0), axis=1)
+    sig = np.concatenate([[0.0], np.cumsum(seg)])
+    # foot of p (the origin of (s, z)) on the start segment bwd[0] -> fwd[0]
+    i0 = len(bwd) - 1
+    _, t = _segment_foot(sz[i0], sz[i0 + 1], np.zeros(2))
+    sig = sig - (sig[i0] + t * seg[i0])
+    keep = np.concatenate([[True], seg > 0])  # drop duplicate points (np.interp needs increasing x)
+    sz, sig = sz[keep], sig[keep]
+    if _interp(sig, sz, 1e-3 * reach)[0] < _interp(sig, sz, -1e-3 * reach)[0]:
+        sz, sig = sz[::-1], -sig[::-1]
+    return sz, sig
+
+
+def section_kappa(mesh, point, normal, directions, h: float, window: float | None) -> np.ndarray:
+    """kappa per direction from mesh sections (see the module docstring). Shape (m,)."""
+    p = np.asarray(point, dtype=float)
+    n = np.asarray(normal, dtype=float)
+    if p.shape != (3,) or n.shape != (3,):
+        raise ValueError("point and normal must be 3-vectors")
+    if not (np.all(np.isfinite(p)) and np.all(np.isfinite(n))):
+        raise ValueError("point and normal must be finite")
+    n = n / np.linalg.norm(n)
+    V = np.atleast_2d(np.asarray(directions, dtype=float))
+    if V.ndim != 2 or V.shape[1] != 3 or not np.all(np.isfinite(V)):
+        raise ValueError("directions must be a finite (m, 3) array")
+    V = V - (V @ n)[:, None] * n[None, :]
+    norms = np.linalg.norm(V, axis=1)
+    if np.any(norms < 1e-9):
+        raise ValueError("a direction is parallel to the normal")
+    V = V / norms[:, None]
+    if window is not None:
+        W_fixed = float(window)
+        if not np.isfinite(W_fixed) or W_fixed <= 0:
+            raise ValueError(f"window must be > 0, got {window}")
+    out = np.empty(V.shape[0])
+    for j, v in enumerate(V):
+        W = W_fixed if window is not None else h / 2.0
+        reach = 2.0 * h + 2.0 * W
+        while True:
+            res = section_polyline(mesh, p, n, v, reach)
+            if res is None:
+                raise ValueError("the section plane does not cut the mesh near the point (is the point on the mesh?)")
+            sz, sig = res
+            if window is None:
+                # window: at least the longest section segment that overlaps [-h/2, 3h/2],
+                # so every chord spans more than one segment of the tessellation
+                seg = np.diff(sig)
+                over = (sig[1:] >= -h / 2.0) & (sig[:-1] <= 1.5 * h)
+                longest = float(seg[over].max()) if np.any(over) else float(seg.max())
+                W = max(h / 2.0, SPACING_FACTOR * longest)
+            need = 2.0 * h + 2.0 * W
+            if need <= reach * (1 + 1e-9) or min(sig[-1], -sig[0]) < reach * (1 - 1e-9):
+                break  # covered, or the section is shorter than asked (closed loop / boundary)
+            reach = need
+        ahead = sig >= 0
+        s_ahead, sig_ahead = sz[ahead, 0], sig[ahead]
+        # first arc length ahead of p where s reaches h (on the monotone start of the branch)
+        mono = np.concatenate([[True], np.diff(s_ahead) > 0])
+        stop = np.argmin(mono) if not np.all(mono) else mono.shape[0]
+        s_m, sig_m = np.concatenate([[0.0], s_ahead[:stop]]), np.concatenate([[0.0], sig_ahead[:stop]])
+        if s_m[-1] >= h:
+            sig_h = float(np.interp(h, s_m, sig_m))
+        else:
+            sig_h = h
+        out[j] = (_slope(sig, sz, sig_h, W) - _slope(sig, sz, 0.0, W)) / h
+    return out

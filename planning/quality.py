@@ -1,0 +1,312 @@
+"""Curvature-aware grasp quality: Ferrari-Canny L1 / L-infinity epsilon and V_GWS.
+
+Every grasp is evaluated twice with identical parameters: with the standard
+friction pyramid (``zeta = 0``) and with the paper's expanded pyramid F^E
+(``zeta_j = k max(kappa_j, 0)``), see :mod:`planning.friction`. Both results
+carry an explicit :class:`QualityStatus`; a value of 0 always comes with a
+status saying why.
+
+* ``ferrari_canny_l1``: smallest facet offset of conv(union of edge wrenches).
+* ``ferrari_canny_linf``: smallest facet offset of the Minkowski sum of the
+  per-contact sets {0} U {edge wrenches} (exact facet enumeration, see
+  :mod:`planning.wrench_space`).
+* ``gws_volume``: volume of the L1 hull (V_GWS).
+
+When the origin is not strictly inside the L1 hull the grasp is not in force
+closure; then the L-infinity space has the origin on its boundary too (both
+spaces generate the same cone), so both epsilons are 0 and the status is
+``NOT_FORCE_CLOSURE``; V_GWS is still the L1 hull volume. A lower-dimensional
+wrench set (e.g. two point contacts in 3D span only 5 of the 6 wrench
+dimensions) is ``DEGENERATE`` with all values 0; fewer than two contacts is
+``TOO_FEW_CONTACTS``.
+
+Wrenches are ``[f, (p - c) x f / lambda]`` with ``c`` the centre of mass and
+``lambda = torque_scale`` (m, default 1). Points, normals, tangents and the
+centre of mass are all expressed in one frame (usually the object frame O).
+
+Only numpy and scipy are imported (never Drake).
+"""
+from __future__ import annotations
+
+import enum
+import math
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass
+from typing import Sequence
+
+import numpy as np
+
+from planning import friction, wrench_space
+
+#: default friction coefficient
+DEFAULT_MU = 0.5
+#: default expansion gain k, m. With the Dora Hand's h = 0.01 m a concave
+#: region of 2 cm radius (kappa ~ 50 1/m) expands the cone by zeta = 0.25.
+DEFAULT_K = 0.005
+#: default torque scale lambda, m
+DEFAULT_TORQUE_SCALE = 1.0
+
+
+class QualityStatus(str, enum.Enum):
+    """Why a metric has the value it has."""
+
+    FORCE_CLOSURE = "force_closure"
+    NOT_FORCE_CLOSURE = "not_force_closure"
+    DEGENERATE = "degenerate"
+    TOO_FEW_CONTACTS = "too_few_contacts"
+
+
+def _vec(x, name: str) -> np.ndarray:
+    v = np.asarray(x, dtype=float)
+    if v.ndim != 1 or v.shape[0] not in (2, 3):
+        raise ValueError(f"{name} must be a vector of length 2 or 3, got shape {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"{name} must be finite, got {v.tolist()}")
+    return v
+
+
+@dataclass(frozen=True)
+class Contact:
+    """One finger contact.
+
+    Attributes
+    ----------
+    point : (d,) float, contact point p, m (d = 2 or 3).
+    normal : (d,) float, unit OUTWARD surface normal n.
+    tangent : (d,) float or None, the tangent u (edge 0 direction); default
+        :func:`planning.friction.default_tangent`.
+    curvature : (m,) float or None, kappa_j along edge j's tangent direction
+        ``cos a_j u + sin a_j w`` (2D: edge +u then edge -u), 1/m. None means
+        zero curvature (expanded == standard).
+    """
+
+    point: np.ndarray
+    normal: np.ndarray
+    tangent: np.ndarray | None = None
+    curvature: np.ndarray | None = None
+
+    def __post_init__(self):
+        p = _vec(self.point, "point")
+        n = _vec(self.normal, "normal")
+        if n.shape != p.shape:
+            raise ValueError(f"normal has length {n.shape[0]} but point has length {p.shape[0]}")
+        norm = float(np.linalg.norm(n))
+        if abs(norm - 1.0) > 1e-6:
+            raise ValueError(f"normal must be a unit vector, got norm {norm:.6g}")
+        object.__setattr__(self, "point", p)
+        object.__setattr__(self, "normal", n)
+        if self.tangent is not None:
+            u = _vec(self.tangent, "tangent")
+            if u.shape != p.shape:
+                raise ValueError(f"tangent has length {u.shape[0]} but point has length {p.shape[0]}")
+            object.__setattr__(self, "tangent", u)
+        if self.curvature is not None:
+            k = np.atleast_1d(np.asarray(self.curvature, dtype=float))
+            if k.ndim != 1 or not np.all(np.isfinite(k)):
+                raise ValueError("curvature must be a finite 1-D list, one value per edge")
+            if p.shape[0] == 2 and k.shape[0] != friction.EDGES_2D:
+                raise ValueError(f"a 2D contact needs exactly 2 curvature values (+u, -u), got {k.shape[0]}")
+            object.__setattr__(self, "curvature", k)
+
+    @property
+    def dim(self) -> int:
+        return int(self.point.shape[0])
+
+
+@dataclass(frozen=True)
+class Grasp:
+    """A set of contacts and the torque reference (centre of mass).
+
+    Attributes
+    ----------
+    contacts : tuple of Contact, all of the same dimension.
+    com : (d,) float or None, centre of mass c, m; None = origin.
+    """
+
+    contacts: tuple[Contact, ...]
+    com: np.ndarray | None = None
+
+    def __post_init__(self):
+        contacts = tuple(self.contacts)
+        object.__setattr__(self, "contacts", contacts)
+        dims = {c.dim for c in contacts}
+        if len(dims) > 1:
+            raise ValueError("all contacts of a grasp must have the same dimension")
+        if self.com is not None:
+            c = _vec(self.com, "com")
+            if contacts and c.shape[0] != contacts[0].dim:
+                raise ValueError(f"com has length {c.shape[0]} but contacts have length {contacts[0].dim}")
+            object.__setattr__(self, "com", c)
+
+    @property
+    def dim(self) -> int:
+        return self.contacts[0].dim if self.contacts else 3
+
+
+@dataclass(frozen=True)
+class MetricParams:
+    """Parameters of the metric, identical for every planner.
+
+    Attributes
+    ----------
+    mu : friction coefficient (>= 0).
+    k : expansion gain, m (>= 0), zeta_j = k max(kappa_j, 0).
+    edges : pyramid edges in 3D (>= 3); planar grasps always use 2.
+    torque_scale : lambda, m (> 0).
+    """
+
+    mu: float = DEFAULT_MU
+    k: float = DEFAULT_K
+    edges: int = friction.DEFAULT_EDGES_3D
+    torque_scale: float = DEFAULT_TORQUE_SCALE
+
+    def __post_init__(self):
+        for name in ("mu", "k", "torque_scale"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(f"{name} must be a finite number, got {v!r}")
+        if self.mu < 0:
+            raise ValueError(f"mu must be >= 0, got {self.mu}")
+        if self.k < 0:
+            raise ValueError(f"k must be >= 0, got {self.k}")
+        if self.torque_scale <= 0:
+            raise ValueError(f"torque_scale must be > 0, got {self.torque_scale}")
+        if isinstance(self.edges, bool) or int(self.edges) != self.edges or self.edges < 3:
+            raise ValueError(f"edges must be an integer >= 3, got {self.edges!r}")
+
+    def edges_for(self, dim: int) -> int:
+        """Number of pyramid edges for contacts of dimension ``dim``."""
+        return friction.EDGES_2D if dim == 2 else int(self.edges)
+
+
+@dataclass(frozen=True)
+class QualityResult:
+    """Metric values of one wrench space, with the reason for their values."""
+
+    ferrari_canny_l1: float
+    ferrari_canny_linf: float
+    gws_volume: float
+    force_closure: bool
+    status: QualityStatus
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["status"] = self.status.value
+        return d
+
+
+@dataclass(frozen=True)
+class GraspQuality:
+    """Standard (zeta = 0) and expanded (paper's F^E) metrics of one grasp."""
+
+    standard: QualityResult
+    expanded: QualityResult
+
+    def to_dict(self) -> dict:
+        return {"standard": self.standard.to_dict(), "expanded": self.expanded.to_dict()}
+
+
+def _zero(status: QualityStatus) -> QualityResult:
+    return QualityResult(0.0, 0.0, 0.0, False, status)
+
+
+def contact_sets(grasp: Grasp, params: MetricParams, expanded: bool):
+    """Per-contact wrench vertex sets and face lattices.
+
+    Returns
+    -------
+    vertex_sets : list of (m+1, D) float, row 0 = zero wrench, rows 1..m the edge wrenches.
+    faces : list of face lattices (see :mod:`planning.wrench_space`).
+    """
+    dim = grasp.dim
+    m = params.edges_for(dim)
+    com = grasp.com if grasp.com is not None else np.zeros(dim)
+    angles = friction.edge_angles(m)
+    vertex_sets, faces = [], []
+    for c in grasp.contacts:
+        if expanded and c.curvature is not None:
+            if c.curvature.shape[0] != m:
+                raise ValueError(f"contact has {c.curvature.shape[0]} curvature values but the cone has {m} edges")
+            z = friction.zeta(c.curvature, params.k)
+        else:
+            z = np.zeros(m)
+        t, u, w = friction.contact_frame(c.normal, c.tangent)
+        f = friction.edge_directions(t, u, w, params.mu, z)
+        wr = wrench_space.contact_wrenches(c.point, f, com, params.torque_scale)
+        vertex_sets.append(np.vstack([np.zeros(wr.shape[1]), wr]))
+        faces.append(wrench_space.pyramid_faces(params.mu + z, angles, planar=(dim == 2)))
+    return vertex_sets, faces
+
+
+def _evaluate_one(grasp: Grasp, params: MetricParams, expanded: bool) -> QualityResult:
+    if len(grasp.contacts) < 2:
+        return _zero(QualityStatus.TOO_FEW_CONTACTS)
+    vertex_sets, faces = contact_sets(grasp, params, expanded)
+    union = np.vstack([v[1:] for v in vertex_sets])
+    l1 = wrench_space.l1_metrics(union)
+    if l1.status == "degenerate":
+        return _zero(QualityStatus.DEGENERATE)
+    if l1.status == "not_force_closure":
+        return QualityResult(0.0, 0.0, l1.volume, False, QualityStatus.NOT_FORCE_CLOSURE)
+    eps_inf = wrench_space.linf_epsilon(vertex_sets, faces)
+    if eps_inf is None:  # cannot happen for a full-dimensional L1 hull; be explicit anyway
+        return _zero(QualityStatus.DEGENERATE)
+    return QualityResult(l1.epsilon, eps_inf, l1.volume, True, QualityStatus.FORCE_CLOSURE)
+
+
+def evaluate(grasp: Grasp, params: MetricParams | None = None) -> GraspQuality:
+    """Standard and expanded metrics of one grasp.
+
+    Parameters
+    ----------
+    grasp : Grasp (2D or 3D contacts).
+    params : MetricParams, default ``MetricParams()``.
+
+    Returns
+    -------
+    GraspQuality with ``standard`` and ``expanded`` QualityResult.
+    """
+    params = MetricParams() if params is None else params
+    if not isinstance(grasp, Grasp):
+        raise TypeError(f"expected a Grasp, got {type(grasp).__name__}")
+    return GraspQuality(_evaluate_one(grasp, params, False), _evaluate_one(grasp, params, True))
+
+
+def _evaluate_chunk(items):
+    return [evaluate(g, p) for g, p in items]
+
+
+def evaluate_batch(
+    grasps: Sequence[Grasp],
+    params: MetricParams | Sequence[MetricParams] | None = None,
+    workers: int = 1,
+    chunk_size: int = 64,
+) -> list[GraspQuality]:
+    """Evaluate many grasps (same results, in order, as calling :func:`evaluate`).
+
+    Parameters
+    ----------
+    grasps : sequence of Grasp.
+    params : one MetricParams for all grasps, or one per grasp.
+    workers : number of processes (1 = in this process). Worth it for large
+        batches only (process start-up costs ~0.1-0.3 s).
+    chunk_size : grasps per task sent to a worker.
+    """
+    grasps = list(grasps)
+    if params is None or isinstance(params, MetricParams):
+        plist = [params or MetricParams()] * len(grasps)
+    else:
+        plist = list(params)
+        if len(plist) != len(grasps):
+            raise ValueError(f"{len(plist)} parameter sets for {len(grasps)} grasps")
+    if int(workers) != workers or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1, got {workers}")
+    items = list(zip(grasps, plist))
+    if workers == 1 or len(items) <= chunk_size:
+        return _evaluate_chunk(items)
+    chunks = [items[i : i + chunk_size] for i in range(0, len(items), chunk_size)]
+    out: list[GraspQuality] = []
+    with ProcessPoolExecutor(max_workers=int(workers)) as pool:
+        for res in pool.map(_evaluate_chunk, chunks):
+            out.extend(res)
+    return out

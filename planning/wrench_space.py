@@ -1,0 +1,334 @@
+"""Grasp wrench spaces: contact wrenches, the L1 hull and the exact L-infinity hull.
+
+Wrench space dimension ``D`` is 3 for planar grasps (fx, fy, tau_z) and 6 for
+spatial grasps (f, tau). A contact's wrench set is ``W_i = {A_i f_ij}`` with
+``A_i f = [f, (p_i - c) x f / lambda]``; every such set lies in the linear
+subspace ``L_i = A_i R^d`` (dimension d = 2 or 3).
+
+* L1 space: ``conv(U_i W_i)``, built with qhull (:func:`l1_metrics`). Its
+  smallest facet offset is the Ferrari-Canny L1 epsilon and its volume is
+  V_GWS.
+* L-infinity space: ``P = sum_i P_i`` with ``P_i = conv({0} U W_i)``. Instead of
+  running qhull on the (m+1)^n Minkowski-sum points (729 points in 6D for 3
+  contacts x 8 edges, ~0.7 s each), :func:`linf_epsilon` enumerates the facets
+  of the sum exactly: every facet normal ``c`` of ``P`` is orthogonal to the
+  directions of faces ``G_i`` of the ``P_i`` (each ``G_i`` inside the face of
+  ``P_i`` that maximizes ``c``) whose direction spaces together span D-1
+  dimensions. We enumerate those face combinations, take the normal of their
+  span, keep the ones whose faces really are maximal along ``+c`` or ``-c``, and
+  read the facet offset from the support function
+  ``h_P(c) = sum_i max(0, max_j c . w_ij)``. If some combination with total
+  face dimension D-1 is rank deficient (special geometry), combinations of
+  every larger total dimension are enumerated too, so the facet set stays
+  complete. The offsets equal qhull's to round-off (tests and the benchmark
+  check this against the full Minkowski-sum hull).
+
+Only numpy and scipy are imported.
+"""
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+#: relative tolerance (times the largest wrench norm) for "origin strictly inside"
+#: and for rank decisions
+REL_TOL = 1e-9
+#: absolute tolerance on singular values / generalized cross products of
+#: orthonormal face bases (a smaller value means "linearly dependent")
+RANK_TOL = 1e-9
+
+
+def contact_wrenches(point, forces, com, torque_scale: float) -> np.ndarray:
+    """Wrenches of the edge forces of one contact.
+
+    Parameters
+    ----------
+    point : (d,) float, contact point p, m, same frame as ``com``.
+    forces : (m, d) float, edge forces (unit normal component), N.
+    com : (d,) float, torque reference c (centre of mass), m.
+    torque_scale : float > 0, lambda, m. Torques are divided by it.
+
+    Returns
+    -------
+    wrenches : (m, D) float, D = 3 (fx, fy, tau_z) for d = 2, D = 6 for d = 3.
+    """
+    r = np.asarray(point, dtype=float) - np.asarray(com, dtype=float)
+    f = np.asarray(forces, dtype=float)
+    if r.shape[0] == 2:
+        tau = (r[0] * f[:, 1] - r[1] * f[:, 0])[:, None]
+    else:
+        tau = np.cross(r[None, :], f)
+    return np.hstack([f, tau / torque_scale])
+
+
+@dataclass(frozen=True)
+class HullMetrics:
+    """Result of one hull: status code and values (see :mod:`planning.quality`)."""
+
+    status: str  # "force_closure" | "not_force_closure" | "degenerate"
+    epsilon: float
+    volume: float
+
+
+def _scale(points: np.ndarray) -> float:
+    return max(float(np.max(np.linalg.norm(points, axis=1))), 1e-300)
+
+
+def affine_rank(points: np.ndarray, tol: float) -> int:
+    """Affine dimension of a point set (rank of the differences), with tolerance ``tol``."""
+    d = points[1:] - points[0]
+    if d.shape[0] == 0:
+        return 0
+    s = np.linalg.svd(d, compute_uv=False)
+    return int(np.sum(s > tol))
+
+
+def hull_offsets(points: np.ndarray) -> tuple[np.ndarray, float] | None:
+    """Facet offsets (distance of origin to each facet plane, positive inside) and volume.
+
+    Returns None if the hull is of lower dimension or qhull fails.
+    """
+    tol = REL_TOL * _scale(points)
+    if affine_rank(points, tol) < points.shape[1]:
+        return None
+    try:
+        hull = ConvexHull(points)
+    except (QhullError, ValueError):
+        return None
+    return -hull.equations[:, -1], float(hull.volume)
+
+
+def epsilon_from_offsets(offsets: np.ndarray, scale: float) -> tuple[bool, float]:
+    """(origin strictly inside, epsilon) from facet offsets; epsilon is 0 when not inside."""
+    e = float(np.min(offsets))
+    if e > REL_TOL * scale:
+        return True, e
+    return False, 0.0
+
+
+def l1_metrics(wrenches: np.ndarray) -> HullMetrics:
+    """Ferrari-Canny L1 epsilon and V_GWS of the union of wrenches.
+
+    Parameters
+    ----------
+    wrenches : (N, D) float, all edge wrenches of all contacts.
+    """
+    res = hull_offsets(wrenches)
+    if res is None:
+        return HullMetrics("degenerate", 0.0, 0.0)
+    offsets, volume = res
+    inside, eps = epsilon_from_offsets(offsets, _scale(wrenches))
+    return HullMetrics("force_closure" if inside else "not_force_closure", eps, volume)
+
+
+# --------------------------------------------------------------------------
+# Face lattices of the per-contact sets P_i = conv({0} U W_i)
+# --------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class _Faces:
+    """Faces of one contact polytope, indices into its vertex array (row 0 = apex 0)."""
+
+    by_dim: dict[int, list[tuple[int, ...]]]
+
+
+def _base_faces(radii: np.ndarray, angles: np.ndarray, planar: bool) -> list[tuple[int, tuple[int, ...]]]:
+    """Faces (dim, vertex ids 1..m) of the base polygon conv{b_j}, b_j = r_j (cos a_j, sin a_j).
+
+    The base of the friction pyramid lies in the plane (t . f = 1); planar
+    contacts have a 1D base (the coordinate along u).
+    """
+    m = radii.shape[0]
+    ids = np.arange(1, m + 1)
+    if planar:
+        x = radii * np.cos(angles)
+        lo, hi = int(np.argmin(x)), int(np.argmax(x))
+        if x[hi] - x[lo] <= 1e-12:
+            return [(0, (int(ids[lo]),))]
+        return [(0, (int(ids[lo]),)), (0, (int(ids[hi]),)), (1, (int(ids[lo]), int(ids[hi])))]
+    b = np.stack([radii * np.cos(angles), radii * np.sin(angles)], axis=1)
+    spread = b - b.mean(axis=0)
+    s = np.linalg.svd(spread, compute_uv=False) if m > 1 else np.zeros(1)
+    if s[0] <= 1e-12:
+        return [(0, (1,))]
+    if len(s) < 2 or s[1] <= 1e-12 * max(1.0, s[0]):
+        axis = np.linalg.svd(spread)[2][0]
+        x = spread @ axis
+        lo, hi = int(np.argmin(x)), int(np.argmax(x))
+        return [(0, (int(ids[lo]),)), (0, (int(ids[hi]),)), (1, (int(ids[lo]), int(ids[hi])))]
+    hull = ConvexHull(b)
+    verts = [int(v) for v in hull.vertices]  # counterclockwise
+    faces: list[tuple[int, tuple[int, ...]]] = [(0, (v + 1,)) for v in verts]
+    k = len(verts)
+    faces += [(1, (verts[i] + 1, verts[(i + 1) % k] + 1)) for i in range(k)]
+    faces.append((2, tuple(v + 1 for v in verts)))
+    return faces
+
+
+def pyramid_faces(radii: np.ndarray, angles: np.ndarray, planar: bool) -> _Faces:
+    """Faces of conv({0} U {t + r_j v_j}): the apex, the base faces and their cones."""
+    by_dim: dict[int, list[tuple[int, ...]]] = {}
+    by_dim.setdefault(0, []).append((0,))
+    for dim, verts in _base_faces(radii, angles, planar):
+        by_dim.setdefault(dim, []).append(verts)
+        by_dim.setdefault(dim + 1, []).append((0,) + verts)
+    return _Faces(by_dim)
+
+
+def _face_basis(vertices: np.ndarray, face: tuple[int, ...], dim: int) -> np.ndarray:
+    """Orthonormal basis (D, dim) of the direction space of a face."""
+    pts = vertices[list(face)]
+    diff = (pts[1:] - pts[0]).T  # (D, k)
+    u, _, _ = np.linalg.svd(diff, full_matrices=False)
+    return u[:, :dim]
+
+
+# --------------------------------------------------------------------------
+# L-infinity epsilon by facet enumeration
+# --------------------------------------------------------------------------
+
+def _dim_patterns(max_dims: list[int], total: int) -> list[tuple[int, ...]]:
+    return [p for p in itertools.product(*[range(md + 1) for md in max_dims]) if sum(p) == total]
+
+
+_MINOR_ROWS: dict[int, np.ndarray] = {}
+
+
+def _normals_of_spans(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit normals of the (D-1)-dimensional spans of M's columns.
+
+    Parameters
+    ----------
+    M : (K, D, s) float, s >= D-1 columns per stack (orthonormal within each face block).
+
+    Returns
+    -------
+    c : (K', D) unit normals, for the stacks whose columns span exactly D-1 dimensions.
+    keep : (K,) bool, which stacks those are.
+    """
+    K, D, s = M.shape
+    if s == D - 1:
+        # generalized cross product: c_k = (-1)^k det(M without row k)
+        rows = _MINOR_ROWS.get(D)
+        if rows is None:
+            rows = np.array([[j for j in range(D) if j != k] for k in range(D)])
+            _MINOR_ROWS[D] = rows
+        c = np.linalg.det(M[:, rows, :]) * ((-1.0) ** np.arange(D))
+        norm = np.linalg.norm(c, axis=1)
+        keep = norm > RANK_TOL
+        return c[keep] / norm[keep, None], keep
+    u, sv, _ = np.linalg.svd(M, full_matrices=True)
+    keep = (sv[:, D - 2] > RANK_TOL) & (sv[:, D - 1] <= RANK_TOL)
+    return u[keep][:, :, -1], keep
+
+
+def _enumerate(vertex_sets, lattices, pattern, tol):
+    """Candidate facet offsets for one face-dimension pattern.
+
+    Returns
+    -------
+    offsets : (F,) float, support values h_P(c) of the verified facet normals.
+    n_rank_deficient : number of combinations whose span had the wrong rank.
+    """
+    active = [i for i, d in enumerate(pattern) if d > 0]
+    sizes = [lattices[i].first[pattern[i]].shape[0] for i in active]
+    grids = np.meshgrid(*[np.arange(n) for n in sizes], indexing="ij")
+    combos = np.stack([g.ravel() for g in grids], axis=1)
+    M = np.concatenate(
+        [lattices[i].bases[pattern[i]][combos[:, a]] for a, i in enumerate(active)], axis=2
+    )
+    c, keep = _normals_of_spans(M)
+    n_bad = int(np.count_nonzero(~keep))
+    if c.shape[0] == 0:
+        return np.empty(0), n_bad
+    combos = combos[keep]
+    rows = np.arange(c.shape[0])
+    hi_sum = np.zeros(c.shape[0])
+    lo_sum = np.zeros(c.shape[0])
+    ok_pos = np.ones(c.shape[0], dtype=bool)
+    ok_neg = np.ones(c.shape[0], dtype=bool)
+    act = {i: a for a, i in enumerate(active)}
+    for i, v in enumerate(vertex_sets):
+        proj = c @ v.T  # (K', m_i + 1); column 0 is the zero wrench
+        hi = proj.max(axis=1)
+        lo = proj.min(axis=1)
+        hi_sum += hi
+        lo_sum += lo
+        if i in act:
+            val = proj[rows, lattices[i].first[pattern[i]][combos[:, act[i]]]]
+            ok_pos &= val >= hi - tol
+            ok_neg &= val <= lo + tol
+    return np.concatenate([hi_sum[ok_pos], -lo_sum[ok_neg]]), n_bad
+
+
+@dataclass(frozen=True)
+class _Lattice:
+    """Per-dimension face data of one contact polytope: first vertex and direction basis."""
+
+    first: dict[int, np.ndarray]   # dim -> (n_faces,) int
+    bases: dict[int, np.ndarray]   # dim -> (n_faces, D, dim) float
+    max_dim: int
+
+
+def _lattice(vertices: np.ndarray, faces: _Faces) -> _Lattice:
+    first, bases = {}, {}
+    for dim, lst in faces.by_dim.items():
+        if dim == 0:
+            continue
+        first[dim] = np.array([f[0] for f in lst], dtype=int)
+        bases[dim] = np.stack([_face_basis(vertices, f, dim) for f in lst])
+    return _Lattice(first, bases, max(faces.by_dim))
+
+
+def linf_offsets(vertex_sets: list[np.ndarray], faces: list[_Faces]) -> np.ndarray:
+    """Offsets of all facets of the Minkowski sum of conv(vertex_sets[i]).
+
+    Parameters
+    ----------
+    vertex_sets : list of (m_i + 1, D) float, row 0 the zero wrench.
+    faces : face lattices matching ``vertex_sets``.
+
+    Returns
+    -------
+    offsets : (F,) float, facet offsets ``h_P(c)`` (facets may repeat).
+    """
+    D = vertex_sets[0].shape[1]
+    tol = REL_TOL * max(_scale(v) for v in vertex_sets)
+    lattices = [_lattice(v, f) for v, f in zip(vertex_sets, faces)]
+    max_dims = [lat.max_dim for lat in lattices]
+    found = []
+    total = D - 1
+    any_bad = False
+    while total <= sum(max_dims):
+        for pattern in _dim_patterns(max_dims, total):
+            off, bad = _enumerate(vertex_sets, lattices, pattern, tol)
+            found.append(off)
+            any_bad = any_bad or bad > 0
+        if not any_bad:
+            break
+        total += 1
+    return np.concatenate(found) if found else np.empty(0)
+
+
+def linf_epsilon(vertex_sets: list[np.ndarray], faces: list[_Faces]) -> float | None:
+    """Ferrari-Canny L-infinity epsilon (min facet offset) of a full-dimensional sum.
+
+    Returns None if no facet was found (lower-dimensional sum).
+    """
+    off = linf_offsets(vertex_sets, faces)
+    if off.size == 0:
+        return None
+    scale = max(_scale(v) for v in vertex_sets)
+    inside, eps = epsilon_from_offsets(off, scale)
+    return eps
+
+
+def minkowski_points(vertex_sets: list[np.ndarray]) -> np.ndarray:
+    """All sums of one vertex per set: ((m_1+1)...(m_n+1), D). Reference / fallback only."""
+    total = vertex_sets[0]
+    for v in vertex_sets[1:]:
+        total = (total[:, None, :] + v[None, :, :]).reshape(-1, total.shape[1])
+    return total
