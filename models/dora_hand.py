@@ -233,7 +233,7 @@ def finger_base_poses(params: HandParams | None = None) -> dict[str, tuple[tuple
 
 
 def _fmt(*values: float) -> str:
-    return " ".join(f"{v:.9g}" if abs(v) > 1e-15 else "0" for v in values)
+    return " ".join(f"{v:.15g}" if abs(v) > 1e-15 else "0" for v in values)
 
 
 def _box_inertia(mass: float, size: tuple[float, float, float]) -> tuple[float, float, float]:

@@ -154,7 +154,7 @@ def link_inertia(mass: float, cylinders: list[Cylinder]) -> tuple[np.ndarray, np
 
 
 def _f(x: float) -> str:
-    return f"{x:.10g}" if abs(x) > 1e-14 else "0"
+    return f"{x:.15g}" if abs(x) > 1e-14 else "0"
 
 
 def sdf_text() -> str:

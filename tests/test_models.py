@@ -1,0 +1,409 @@
+"""Tests of the robot, hand and workcell models and the loading API (models/)."""
+from __future__ import annotations
+
+import math
+import re
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import models
+from models import dora_hand
+
+pydrake = pytest.importorskip("pydrake", reason="pydrake is required to parse the models")
+from pydrake.multibody.parsing import LoadModelDirectives, Parser, ProcessModelDirectives  # noqa: E402
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant  # noqa: E402
+from pydrake.multibody.tree import PlanarJoint, PrismaticJoint, RevoluteJoint  # noqa: E402
+from pydrake.systems.framework import DiagramBuilder  # noqa: E402
+
+ROOT = models.package_root()
+MODEL_FILES = sorted(p for ext in ("*.sdf", "*.urdf") for p in ROOT.rglob(ext))
+DIRECTIVES = sorted(ROOT.rglob("*.dmd.yaml"))
+
+
+def _plant_with(files=(), directives=(), time_step=0.001):
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step)
+    parser = Parser(plant)
+    models.register_package(parser)
+    for f in files:
+        parser.AddModels(str(f))
+    for d in directives:
+        ProcessModelDirectives(LoadModelDirectives(str(d)), plant, parser)
+    return builder, plant, scene_graph
+
+
+def _assert_inertias_valid(plant):
+    for index in range(plant.num_bodies()):
+        body = plant.get_body(pydrake.multibody.tree.BodyIndex(index))
+        if body.index() == plant.world_body().index():
+            continue
+        M = body.default_spatial_inertia()
+        assert body.default_mass() > 0, body.name()
+        assert M.IsPhysicallyValid(), f"{body.name()}: {M}"
+        I = M.CalcRotationalInertia().CopyToFullMatrix3()
+        assert np.all(np.linalg.eigvalsh(I) > 0), body.name()
+
+
+# ---------------------------------------------------------------- package / API
+
+
+def test_package_xml_names_the_package():
+    root = ET.parse(models.package_xml_path()).getroot()
+    assert root.find("name").text == models.PACKAGE_NAME == "ncgrasp_models"
+
+
+def test_register_package_is_idempotent_and_resolves_urls():
+    plant = MultibodyPlant(0.0)
+    parser = Parser(plant)
+    models.register_package(parser)
+    models.register_package(parser)  # second call is a no-op
+    assert Path(parser.package_map().GetPath(models.PACKAGE_NAME)).resolve() == ROOT
+    assert models.hand_url() == "package://ncgrasp_models/hand/dora_hand.sdf"
+    assert models.hand_sdf_path().is_file()
+
+
+def test_register_package_rejects_a_conflicting_path(tmp_path):
+    (tmp_path / "package.xml").write_text(models.package_xml_path().read_text())
+    plant = MultibodyPlant(0.0)
+    parser = Parser(plant)
+    parser.package_map().Add(models.PACKAGE_NAME, str(tmp_path))
+    with pytest.raises(ValueError, match="already maps"):
+        models.register_package(parser)
+
+
+@pytest.mark.parametrize("bad", ["../pyproject.toml", "/etc/passwd", "hand/../../README.md"])
+def test_resolve_rejects_paths_outside_the_package(bad):
+    with pytest.raises(ValueError):
+        models.resolve(bad)
+
+
+def test_resolve_reports_missing_files():
+    with pytest.raises(FileNotFoundError):
+        models.resolve("hand/no_such_hand.sdf")
+
+
+def test_every_path_function_points_at_an_existing_file():
+    for f in (models.hand_sdf_path, models.ur5_sdf_path, models.robot_directives_path,
+              models.workcell_directives_path):
+        assert f().is_file() and ROOT in f().parents
+
+
+_URI_PATTERNS = (re.compile(r"<uri>\s*([^<\s]+)\s*</uri>"), re.compile(r'filename="([^"]+)"'),
+                 re.compile(r"^\s*file:\s*(\S+)", re.M))
+
+
+@pytest.mark.parametrize("path", MODEL_FILES + DIRECTIVES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_no_model_path_escapes_the_package(path):
+    text = path.read_text()
+    refs = [m for pat in _URI_PATTERNS for m in pat.findall(text)]
+    for ref in refs:
+        if ref.startswith("package://"):
+            package, _, rel = ref[len("package://"):].partition("/")
+            assert package == models.PACKAGE_NAME, ref
+            target = (ROOT / rel).resolve()
+        else:
+            assert "://" not in ref and not Path(ref).is_absolute(), ref
+            target = (path.parent / ref).resolve()
+        assert ROOT in target.parents, f"{ref} escapes the package"
+        assert target.is_file(), f"{ref} (in {path.name}) does not exist"
+
+
+# ---------------------------------------------------------------- parsing
+
+
+@pytest.mark.parametrize("path", MODEL_FILES, ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_model_file_parses_and_finalizes_with_valid_inertias(path):
+    _, plant, _ = _plant_with(files=[path])
+    plant.Finalize()
+    assert plant.num_bodies() > 1
+    _assert_inertias_valid(plant)
+
+
+def test_directives_compose_the_station():
+    builder, plant, scene_graph = _plant_with(
+        directives=[models.workcell_directives_path(), models.robot_directives_path()])
+    plant.Finalize()
+    _assert_inertias_valid(plant)
+    for name in ("floor", "bin", "tray", "mobile_base", "lifter", "ur5", "dora_hand"):
+        assert plant.HasModelInstanceNamed(name), name
+    assert isinstance(plant.GetJointByName("base_planar"), PlanarJoint)
+    lifter = plant.GetJointByName("lifter_joint")
+    assert isinstance(lifter, PrismaticJoint)
+    assert np.allclose(lifter.translation_axis(), [0, 0, 1])
+    assert lifter.position_lower_limits()[0] == 0 and lifter.position_upper_limits()[0] == pytest.approx(0.5)
+    assert plant.GetJointActuatorByName("lifter_joint").effort_limit() > 0
+    for name in ("bin_origin", "tray_origin", "tool0", "tcp"):
+        plant.GetFrameByName(name)
+    # 6 UR5 + 9 hand + 1 lifter actuators; the base's planar joint is unactuated.
+    assert plant.num_actuators() == 16
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    pc = plant.GetMyContextFromRoot(context)
+    # The hand is welded to tool0 with the palm frame = tool0 frame.
+    X = plant.CalcRelativeTransform(pc, plant.GetFrameByName("tool0"), plant.GetFrameByName("palm"))
+    assert np.allclose(X.GetAsMatrix4(), np.eye(4), atol=1e-12)
+    # The default (home) configuration is collision free.
+    query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(context))
+    assert query.ComputePointPairPenetration() == []
+    # The bin's inner floor and the tray lie inside the footprint-free zone in front of/beside the base.
+    p_bin = plant.CalcRelativeTransform(pc, plant.world_frame(), plant.GetFrameByName("bin_origin")).translation()
+    p_tray = plant.CalcRelativeTransform(pc, plant.world_frame(), plant.GetFrameByName("tray_origin")).translation()
+    p_arm = plant.CalcRelativeTransform(pc, plant.world_frame(), plant.GetFrameByName("base_link", plant.GetModelInstanceByName("ur5"))).translation()
+    for p in (p_bin, p_tray):
+        assert np.linalg.norm((p - p_arm)[:2]) < 0.7  # UR5 reach is 0.85 m
+
+
+# ---------------------------------------------------------------- UR5
+
+
+def _dh_reference(q):
+    """UR5 forward kinematics from the published standard DH table (independent of models/)."""
+    d = [0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823]
+    a = [0.0, -0.425, -0.39225, 0.0, 0.0, 0.0]
+    alpha = [math.pi / 2, 0.0, 0.0, math.pi / 2, -math.pi / 2, 0.0]
+    T = np.eye(4)
+    for qi, di, ai, al in zip(q, d, a, alpha):
+        ct, st, ca, sa = math.cos(qi), math.sin(qi), math.cos(al), math.sin(al)
+        T = T @ np.array([[ct, -st * ca, st * sa, ai * ct],
+                          [st, ct * ca, -ct * sa, ai * st],
+                          [0.0, sa, ca, di],
+                          [0.0, 0.0, 0.0, 1.0]])
+    return T
+
+
+@pytest.fixture(scope="module")
+def ur5_plant():
+    plant = MultibodyPlant(0.0)
+    parser = Parser(plant)
+    models.register_package(parser)
+    parser.AddModels(str(models.ur5_sdf_path()))
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link"))
+    plant.Finalize()
+    return plant
+
+
+@pytest.mark.parametrize("q", [
+    [0, 0, 0, 0, 0, 0],
+    [0.5, -1.2, 1.9, -0.7, 1.57, 0.3],
+    [-2.0, -0.4, -2.5, 1.1, -0.9, 3.0],
+    [3.1, -2.9, 0.8, 2.5, 2.0, -1.5],
+    [-5.5, 4.0, -1.0, -3.3, 6.0, 5.0],
+])
+def test_ur5_forward_kinematics_matches_dh(ur5_plant, q):
+    context = ur5_plant.CreateDefaultContext()
+    ur5_plant.SetPositions(context, np.array(q, float))
+    X = ur5_plant.CalcRelativeTransform(context, ur5_plant.world_frame(), ur5_plant.GetFrameByName("tool0"))
+    T = _dh_reference(q)
+    assert np.max(np.abs(X.translation() - T[:3, 3])) < 1e-6
+    assert np.max(np.abs(X.rotation().matrix() - T[:3, :3])) < 1e-6
+
+
+def test_ur5_limits_efforts_and_masses(ur5_plant):
+    names = ["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
+             "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"]
+    efforts = [150, 150, 150, 28, 28, 28]
+    for name, effort in zip(names, efforts):
+        joint = ur5_plant.GetJointByName(name)
+        assert isinstance(joint, RevoluteJoint)
+        assert joint.position_lower_limits()[0] == pytest.approx(-2 * math.pi)
+        assert joint.position_upper_limits()[0] == pytest.approx(2 * math.pi)
+        assert joint.velocity_upper_limits()[0] == pytest.approx(math.pi)
+        assert ur5_plant.GetJointActuatorByName(name).effort_limit() == pytest.approx(effort)
+    masses = {"shoulder_link": 3.7, "upper_arm_link": 8.393, "forearm_link": 2.275,
+              "wrist_1_link": 1.219, "wrist_2_link": 1.219, "wrist_3_link": 0.1879}
+    for link, mass in masses.items():
+        assert ur5_plant.GetBodyByName(link).default_mass() == pytest.approx(mass)
+    assert ur5_plant.num_actuators() == 6
+
+
+def test_ur5_generator_reproduces_the_committed_sdf():
+    from models import make_ur5
+
+    assert make_ur5.sdf_text() == models.ur5_sdf_path().read_text()
+
+
+def test_ur5_link_inertia_of_one_cylinder_is_analytic():
+    from models.make_ur5 import Cylinder, link_inertia
+
+    m, r, L = 2.0, 0.05, 0.4
+    com, I = link_inertia(m, [Cylinder((0, 0, 0), (L, 0, 0), r)])
+    assert np.allclose(com, [L / 2, 0, 0])
+    assert np.allclose(np.diag(I), [m * r * r / 2, m * (3 * r * r + L * L) / 12, m * (3 * r * r + L * L) / 12])
+
+
+# ---------------------------------------------------------------- Dora Hand
+
+
+@pytest.fixture(scope="module")
+def hand():
+    builder, plant, scene_graph = _plant_with(files=[models.hand_sdf_path()])
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("palm"))
+    plant.Finalize()
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    return plant, scene_graph, diagram, context
+
+
+def _set(plant, context, q: dict):
+    pc = plant.GetMyContextFromRoot(context)
+    for name, value in q.items():
+        plant.GetJointByName(name).set_angle(pc, value)
+    return pc
+
+
+def _min_distance(scene_graph, context):
+    query = scene_graph.get_query_output_port().Eval(scene_graph.GetMyContextFromRoot(context))
+    pairs = query.ComputeSignedDistancePairwiseClosestPoints(0.05)
+    return min((p.distance for p in pairs), default=math.inf)
+
+
+def test_hand_has_the_interface_names(hand):
+    plant, *_ = hand
+    assert plant.HasModelInstanceNamed("dora_hand")
+    plant.GetBodyByName("palm")
+    plant.GetFrameByName("tcp")
+    for i in (1, 2, 3):
+        for j in (1, 2, 3):
+            plant.GetBodyByName(f"finger{i}_flange{j}")
+            joint = plant.GetJointByName(f"finger{i}_joint{j}")
+            assert isinstance(joint, RevoluteJoint)
+            plant.GetFrameByName(f"finger{i}_pad{j}")
+            plant.GetFrameByName(f"finger{i}_tactile{j}")
+    assert [plant.get_joint(k).name() for k in plant.GetJointIndices() if plant.get_joint(k).num_positions() == 1] \
+        == dora_hand.joint_names()
+
+
+def test_hand_joints_have_limits_actuators_damping_and_rotor_inertia(hand):
+    plant, *_ = hand
+    params = dora_hand.HandParams()
+    for name, (lo, hi) in dora_hand.joint_limits().items():
+        joint = plant.GetJointByName(name)
+        assert joint.position_lower_limits()[0] == pytest.approx(lo)
+        assert joint.position_upper_limits()[0] == pytest.approx(hi)
+        assert (lo < 0) == name.endswith("joint1")  # only proximal joints splay
+        assert joint.default_damping() == pytest.approx(params.damping) and params.damping > 0
+        actuator = plant.GetJointActuatorByName(name)
+        assert actuator.effort_limit() == pytest.approx(params.effort)
+        assert actuator.default_rotor_inertia() == pytest.approx(params.rotor_inertia)
+        assert actuator.default_gear_ratio() == pytest.approx(params.gear_ratio)
+        assert actuator.default_reflected_inertia() > 1e-4
+    assert plant.num_actuators() == 9
+
+
+def test_hand_frames_follow_the_documented_axes(hand):
+    plant, _, _, context = hand
+    pc = _set(plant, context, {n: 0.0 for n in dora_hand.joint_names()})
+    palm = plant.GetFrameByName("palm")
+    X_PT = plant.CalcRelativeTransform(pc, palm, plant.GetFrameByName("tcp"))
+    assert np.allclose(X_PT.rotation().matrix(), np.eye(3))
+    assert X_PT.translation()[2] > 0
+    for i, sign in ((1, +1), (2, -1), (3, -1)):
+        for j in (1, 2, 3):
+            X_Pad = plant.CalcRelativeTransform(pc, palm, plant.GetFrameByName(f"finger{i}_pad{j}"))
+            # Straight fingers: pad normals face the opposing finger(s) (finger 1 -> +x).
+            assert np.allclose(X_Pad.rotation().matrix()[:, 2], [sign, 0, 0], atol=1e-9)
+            assert np.sign(X_Pad.translation()[0]) == -sign  # finger 1 on -x, fingers 2/3 on +x
+            assert X_Pad.translation()[2] > X_PT.translation()[2]
+
+
+def test_positive_joint_angle_closes_toward_the_grasp_centre(hand):
+    plant, _, _, context = hand
+    palm = plant.GetFrameByName("palm")
+    for i in (1, 2, 3):
+        for j in (1, 2, 3):
+            pad = plant.GetFrameByName(f"finger{i}_pad3")
+            pc = _set(plant, context, {n: 0.0 for n in dora_hand.joint_names()})
+            x0 = plant.CalcRelativeTransform(pc, palm, pad).translation()[0]
+            pc = _set(plant, context, {f"finger{i}_joint{j}": 0.3})
+            x1 = plant.CalcRelativeTransform(pc, palm, pad).translation()[0]
+            assert abs(x1) < abs(x0), (i, j)  # the fingertip pad moves toward x = 0
+
+
+def test_hand_default_and_open_configurations_are_collision_free(hand):
+    plant, scene_graph, _, context = hand
+    _set(plant, context, {n: 0.0 for n in dora_hand.joint_names()})
+    assert _min_distance(scene_graph, context) > 1e-3
+    _set(plant, context, dora_hand.open_configuration())
+    assert _min_distance(scene_graph, context) > 1e-3
+
+
+@pytest.mark.parametrize("finger", [1, 2, 3])
+def test_each_finger_closes_to_its_limit_without_self_collision(hand, finger):
+    plant, scene_graph, _, context = hand
+    q_open, q_closed = dora_hand.open_configuration(), dora_hand.closed_configuration()
+    names = [n for n in dora_hand.joint_names() if n.startswith(f"finger{finger}_")]
+    for s in np.linspace(0.0, 1.0, 11):
+        q = dict(q_open)
+        q.update({n: (1 - s) * q_open[n] + s * q_closed[n] for n in names})
+        _set(plant, context, q)
+        assert _min_distance(scene_graph, context) > 1e-3, (finger, s)
+
+
+def test_all_fingers_closed_together_are_collision_free(hand):
+    plant, scene_graph, _, context = hand
+    _set(plant, context, dora_hand.closed_configuration())
+    assert _min_distance(scene_graph, context) > 1e-3
+
+
+def test_self_collision_check_can_fail(hand):
+    """The check above is live: bending the proximal joint far past its limit hits the palm."""
+    plant, scene_graph, _, context = hand
+    _set(plant, context, {"finger1_joint1": 2.2, "finger1_joint2": 1.2})
+    assert _min_distance(scene_graph, context) < 0
+
+
+def test_hand_generator_reproduces_the_committed_sdf():
+    assert dora_hand.sdf_text() == models.hand_sdf_path().read_text()
+
+
+def test_hand_generator_takes_parameters(tmp_path):
+    params = dora_hand.HandParams(n_fingers=4, n_flanges=2, upper_limits=(0.9, 0.9), flange_length=0.03,
+                                  finger_spacing_y=0.022, flange_width=0.018)
+    path = dora_hand.write_sdf(tmp_path / "hand.sdf", params)
+    _, plant, _ = _plant_with(files=[path])
+    plant.Finalize()
+    assert plant.num_positions() == 7 + 8  # floating palm (quaternion + position) + 4 x 2 joints
+    assert plant.num_actuators() == 8
+    _assert_inertias_valid(plant)
+
+
+@pytest.mark.parametrize("bad", [dict(flange_length=-0.01), dict(upper_limits=(1.0,)),
+                                 dict(proximal_lower=0.1), dict(n_fingers=1),
+                                 dict(finger_spacing_y=0.01)])
+def test_hand_params_are_validated(bad):
+    with pytest.raises(ValueError):
+        dora_hand.HandParams(**bad)
+
+
+# ---------------------------------------------------------------- installed package
+
+
+def test_models_load_from_an_installed_package(tmp_path):
+    """`import models` outside the source tree finds its data files (non-editable install)."""
+    code = (
+        "import models, models.objects as o, pathlib, sys\n"
+        "root = models.package_root()\n"
+        "print(root)\n"
+        "paths = [models.package_xml_path(), models.hand_sdf_path(), models.ur5_sdf_path(),\n"
+        "         models.robot_directives_path(), models.workcell_directives_path()]\n"
+        "paths += [p for n in o.names() for p in [o.mesh_path(n), o.sdf_path(n), *o.collision_paths(n)]]\n"
+        "assert all(p.is_file() for p in paths)\n"
+        "print(len(paths))\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True,
+                          env={"PATH": "/usr/bin:/bin"})
+    if proc.returncode != 0 and "No module named 'models'" in proc.stderr:
+        pytest.skip("ncgrasp is not installed in this interpreter (pip install .); "
+                    "the source-tree import cannot be checked from outside the tree")
+    assert proc.returncode == 0, proc.stderr
+    installed_root = Path(proc.stdout.splitlines()[0])
+    # Every data file of the source package is present in the installed one.
+    source_files = {p.relative_to(ROOT) for p in ROOT.rglob("*")
+                    if p.is_file() and p.suffix in {".sdf", ".urdf", ".obj", ".xml", ".yaml", ".json"}}
+    missing = [str(p) for p in source_files if not (installed_root / p).is_file()]
+    assert not missing, missing
