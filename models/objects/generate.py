@@ -264,6 +264,9 @@ def generate(out: Path = DEFAULT_OUT, only: list[str] | None = None,
             write_obj(tmp / f"{name}.obj", mesh.vertices, mesh.faces)
             for k, (v, f) in enumerate(pieces):
                 write_obj(tmp / f"collision_{k:02d}.obj", v, f)
+            # Summaries from the pieces as written (12 significant digits), so
+            # that regenerating from committed pieces gives identical bytes.
+            pieces = [read_obj(tmp / f"collision_{k:02d}.obj") for k in range(len(pieces))]
             info = object_info(name, mesh, shape, pieces)
             (tmp / f"{name}.sdf").write_text(_sdf_text(name, info), encoding="utf-8")
             if odir.exists():

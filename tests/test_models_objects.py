@@ -1,0 +1,224 @@
+"""Tests of the test objects (models/objects): meshes, convex pieces, SDFs, regeneration."""
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import json
+import shutil
+
+import numpy as np
+import pytest
+import trimesh
+from scipy.spatial import ConvexHull
+
+import models
+import models.objects as objects
+
+NAMES = objects.names()
+CONCAVE = ["duck", "bottle", "doralogo"]
+CONVEX = ["box", "cylinder"]
+
+
+def _load(name) -> trimesh.Trimesh:
+    return trimesh.load(objects.mesh_path(name), process=False, force="mesh")
+
+
+def _pieces(name) -> list[ConvexHull]:
+    return [ConvexHull(trimesh.load(p, process=False, force="mesh").vertices) for p in objects.collision_paths(name)]
+
+
+def _winding_numbers(mesh: trimesh.Trimesh, points: np.ndarray) -> np.ndarray:
+    """Generalized winding number of each point (1 inside, 0 outside a closed outward-wound mesh)."""
+    tri = mesh.triangles
+    out = np.empty(len(points))
+    for k, p in enumerate(points):
+        a, b, c = tri[:, 0] - p, tri[:, 1] - p, tri[:, 2] - p
+        la, lb, lc = (np.linalg.norm(x, axis=1) for x in (a, b, c))
+        num = np.einsum("ij,ij->i", a, np.cross(b, c))
+        den = (la * lb * lc + np.einsum("ij,ij->i", a, b) * lc + np.einsum("ij,ij->i", b, c) * la
+               + np.einsum("ij,ij->i", c, a) * lb)
+        out[k] = np.sum(2 * np.arctan2(num, den)) / (4 * np.pi)
+    return out
+
+
+def _inside_hull(hull: ConvexHull, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
+    return np.all(points @ hull.equations[:, :3].T + hull.equations[:, 3] < -margin, axis=1)
+
+
+def test_names_are_the_five_objects():
+    assert NAMES == ["duck", "bottle", "doralogo", "box", "cylinder"]
+    with pytest.raises(ValueError, match="unknown object"):
+        objects.mesh_path("teapot")
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_mesh_is_watertight_wound_sized_and_matches_info(name):
+    mesh = _load(name)
+    info = objects.info(name)
+    assert mesh.is_watertight and mesh.is_winding_consistent
+    assert mesh.volume > 0  # outward winding
+    assert mesh.volume == pytest.approx(info.volume, rel=1e-9)
+    assert 0.06 - 1e-6 <= max(mesh.extents) <= 0.12
+    assert np.allclose(mesh.extents, info.extents, atol=1e-9)
+    assert 500 <= len(mesh.faces) <= 8000 and len(mesh.faces) == info.n_faces
+    assert info.mass == pytest.approx(info.density * info.volume, rel=1e-9)
+    assert np.allclose(mesh.center_mass, info.com, atol=1e-9)
+    # The object rests on its bottom face: O at the footprint centre, z up.
+    assert mesh.bounds[0][2] == pytest.approx(0.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_convex_pieces_cover_the_mesh(name):
+    """Union of the pieces within 10 % of the mesh volume, by a fixed-seed Monte Carlo estimate."""
+    mesh, pieces = _load(name), _pieces(name)
+    info = objects.info(name)
+    assert len(pieces) == info.n_pieces >= 1
+    assert info.pieces_union_volume == pytest.approx(mesh.volume, rel=0.10)
+    rng = np.random.default_rng(7)
+    lo, hi = mesh.bounds
+    pts = rng.uniform(lo - 0.002, hi + 0.002, size=(1200, 3))
+    in_mesh = _winding_numbers(mesh, pts) > 0.5
+    in_pieces = np.any([_inside_hull(h, pts) for h in pieces], axis=0)
+    box_volume = np.prod(hi - lo + 0.004)
+    mismatch = np.count_nonzero(in_mesh != in_pieces) / len(pts) * box_volume
+    assert mismatch < 0.10 * mesh.volume, (name, mismatch / mesh.volume)
+
+
+@pytest.mark.parametrize("name", CONCAVE)
+def test_concavities_are_kept_by_the_decomposition(name):
+    """Each probe in a concavity is outside the mesh, inside its hull, and outside every piece."""
+    mesh, pieces = _load(name), _pieces(name)
+    probes = np.array(objects.info(name).concavity_probes)
+    assert objects.info(name).concave and len(probes) >= 2
+    assert np.all(np.abs(_winding_numbers(mesh, probes)) < 1e-6)
+    hull = ConvexHull(mesh.vertices)
+    assert np.all(_inside_hull(hull, probes, margin=0.002))
+    for piece in pieces:
+        assert not np.any(_inside_hull(piece, probes))
+
+
+def test_the_convex_hull_would_fill_the_concavities():
+    """Negative control: the probe test detects geometry that fills a concavity."""
+    for name in CONCAVE:
+        hull = ConvexHull(_load(name).vertices)
+        assert np.all(_inside_hull(hull, np.array(objects.info(name).concavity_probes)))
+
+
+@pytest.mark.parametrize("name", CONVEX)
+def test_convex_controls_are_one_piece_without_probes(name):
+    info = objects.info(name)
+    assert not info.concave and info.concavity_probes == () and info.n_pieces == 1
+    mesh = _load(name)
+    assert mesh.volume == pytest.approx(mesh.convex_hull.volume, rel=1e-6)
+
+
+def test_concave_edges_found_only_on_the_concave_objects():
+    curvature = pytest.importorskip(
+        "planning.curvature", reason="planning.curvature (metric issue) is not available yet")
+    if not hasattr(curvature, "concave_edges"):
+        pytest.skip("planning.curvature.concave_edges does not exist yet (metric issue)")
+    for name in NAMES:
+        mesh = _load(name)
+        edges = curvature.concave_edges(mesh, np.deg2rad(5.0))
+        if name in CONCAVE:
+            assert len(edges) > 0, name
+            # ...and they are where the concavity is: near a probe.
+            pts = np.asarray(edges.points).reshape(-1, 3)
+            for probe in objects.info(name).concavity_probes:
+                assert np.min(np.linalg.norm(pts - probe, axis=1)) < 0.015, name
+        else:
+            assert len(edges) == 0, name
+
+
+def test_sdfs_parse_with_mesh_mass_properties_and_convex_collision():
+    pydrake = pytest.importorskip("pydrake", reason="pydrake is required to parse the SDFs")
+    from pydrake.geometry import Role
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+    from pydrake.systems.framework import DiagramBuilder
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.001)
+    parser = Parser(plant)
+    models.register_package(parser)
+    for name in NAMES:
+        parser.AddModels(url=objects.sdf_url(name))
+    plant.Finalize()
+    inspector = scene_graph.model_inspector()
+    for name in NAMES:
+        info = objects.info(name)
+        body = plant.GetBodyByName(info.body_name, plant.GetModelInstanceByName(info.model_name))
+        M = body.default_spatial_inertia()
+        assert M.IsPhysicallyValid()
+        assert M.get_mass() == pytest.approx(info.mass, rel=1e-9)
+        assert np.allclose(M.get_com(), info.com, atol=1e-9)
+        I_com = M.Shift(M.get_com()).CalcRotationalInertia().CopyToFullMatrix3()
+        assert np.allclose(I_com, np.array(info.inertia), rtol=1e-6, atol=1e-12)
+        geoms = plant.GetCollisionGeometriesForBody(body)
+        assert len(geoms) == info.n_pieces
+        assert all(inspector.GetShape(g).__class__.__name__ == "Convex" for g in geoms)
+        assert all(inspector.GetProximityProperties(g).HasProperty("material", "coulomb_friction") for g in geoms)
+        visuals = inspector.GetGeometries(plant.GetBodyFrameIdOrThrow(body.index()), Role.kIllustration)
+        assert [inspector.GetShape(g).__class__.__name__ for g in visuals] == ["Mesh"]
+    del pydrake
+
+
+def _sha(path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def test_committed_files_match_the_manifest():
+    root = models.package_root() / "objects"
+    manifest = json.loads((root / "MANIFEST.json").read_text())
+    assert manifest["objects.json"] == _sha(root / "objects.json")
+    on_disk = {f"{n}/{p.name}" for n in NAMES for p in (root / n).iterdir() if p.is_file()}
+    assert on_disk == set(manifest["files"])
+    for rel, digest in manifest["files"].items():
+        assert _sha(root / rel) == digest, rel
+
+
+_HAS_GENERATOR_DEPS = all(importlib.util.find_spec(m) for m in ("manifold3d", "coacd"))
+_NEEDS_EXTRA = pytest.mark.skipif(not _HAS_GENERATOR_DEPS,
+                                  reason="regenerating the objects needs the models extra (manifold3d, coacd)")
+
+
+@_NEEDS_EXTRA
+def test_regeneration_reproduces_meshes_sdfs_and_info(tmp_path):
+    """Stages 1 (mesh) and 3 (SDF, objects.json) from the committed pieces are bit-identical."""
+    from models.objects import generate
+
+    root = models.package_root() / "objects"
+    generate.generate(tmp_path, reuse_pieces_from=root)
+    assert (tmp_path / "objects.json").read_bytes() == (root / "objects.json").read_bytes()
+    for name in NAMES:
+        for p in sorted((root / name).iterdir()):
+            assert (tmp_path / name / p.name).read_bytes() == p.read_bytes(), f"{name}/{p.name}"
+
+
+@_NEEDS_EXTRA
+@pytest.mark.slow
+def test_coacd_decomposition_reproduces_the_committed_pieces(tmp_path):
+    """Stage 2 (CoACD, fixed seed) on the DoraLogo and the convex controls: same pieces.
+
+    CoACD was bit-reproducible on the development machine; if a platform
+    differs, the pieces must still match by volume (1 %), which is what the
+    coverage/concavity tests rely on.
+    """
+    from models.objects import generate
+
+    root = models.package_root() / "objects"
+    for name in ["doralogo", "box", "cylinder"]:
+        shutil.copytree(root / name, tmp_path / "committed" / name)
+    shutil.copy(root / "objects.json", tmp_path / "objects.json")
+    shutil.copy(root / "MANIFEST.json", tmp_path / "MANIFEST.json")
+    generate.generate(tmp_path, only=["doralogo", "box", "cylinder"])
+    for name in ["doralogo", "box", "cylinder"]:
+        new = sorted((tmp_path / name).glob("collision_*.obj"))
+        old = sorted((root / name).glob("collision_*.obj"))
+        assert len(new) == len(old), name
+        same_bytes = all(a.read_bytes() == b.read_bytes() for a, b in zip(new, old))
+        if not same_bytes:
+            v_new = sum(ConvexHull(generate.read_obj(p)[0]).volume for p in new)
+            v_old = sum(ConvexHull(generate.read_obj(p)[0]).volume for p in old)
+            assert v_new == pytest.approx(v_old, rel=0.01), name
+        assert (tmp_path / name / f"{name}.obj").read_bytes() == (root / name / f"{name}.obj").read_bytes()
