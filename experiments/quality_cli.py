@@ -1,0 +1,256 @@
+"""``ncgrasp quality --input FILE``: standard and NC (expanded-cone) metrics of grasps.
+
+Input: JSON Lines (one grasp object per line; blank lines are skipped) or a
+file holding one JSON object (may span several lines)::
+
+    {"contacts": [{"point": [x, y, z], "normal": [outward unit normal],
+                   "tangent": [optional u], "curvature": [optional kappa_0..kappa_{m-1}]}, ...],
+     "mu": 0.5, "k": 0.005, "edges": 8, "torque_scale": 1.0, "com": [x, y, z]}
+
+``mu``, ``k``, ``edges``, ``torque_scale`` and ``com`` are optional per grasp
+and fall back to the command-line flags (per-grasp values win). 2D grasps use
+2-vectors and two curvature values (edge +u, edge -u). A normal within 1 % of
+unit length is normalized; anything else is an error. Unknown keys are errors.
+
+Output: one JSON line per grasp, in input order, to stdout or ``--output``::
+
+    {"standard": {"ferrari_canny_l1", "ferrari_canny_linf", "gws_volume", "force_closure", "status"},
+     "expanded": {...same keys}}
+
+``--workers N`` evaluates with N processes (``auto``, the default, uses every
+core once the input has at least :data:`AUTO_PARALLEL_MIN` grasps, else 1).
+Bad input (unreadable file, empty file, invalid JSON, missing field, NaN,
+wrong vector length, ...) is reported as one line naming the problem and its
+line number, exit status 2; nothing is written to ``--output`` then.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+from experiments.errors import UsageError
+
+#: grasps from which ``--workers auto`` starts a process pool
+AUTO_PARALLEL_MIN = 200
+_GRASP_KEYS = {"contacts", "mu", "k", "edges", "torque_scale", "com"}
+_CONTACT_KEYS = {"point", "normal", "tangent", "curvature"}
+_NORMAL_SLACK = 0.01
+
+
+def add_arguments(parser) -> None:
+    from planning.quality import DEFAULT_K, DEFAULT_MU, DEFAULT_TORQUE_SCALE
+    from planning.friction import DEFAULT_EDGES_3D
+
+    parser.add_argument("--input", required=True, metavar="FILE", help="grasps as JSON Lines or one JSON object")
+    parser.add_argument("--output", metavar="FILE", help="write the JSON lines here instead of stdout")
+    parser.add_argument("--mu", type=float, default=DEFAULT_MU, help=f"friction coefficient (default {DEFAULT_MU})")
+    parser.add_argument("--k", type=float, default=DEFAULT_K,
+                        help=f"cone expansion gain k, m: zeta = k max(kappa, 0) (default {DEFAULT_K})")
+    parser.add_argument("--edges", type=int, default=DEFAULT_EDGES_3D,
+                        help=f"friction pyramid edges in 3D (default {DEFAULT_EDGES_3D}; 2D always uses 2)")
+    parser.add_argument("--torque-scale", type=float, default=DEFAULT_TORQUE_SCALE,
+                        help=f"torque scale lambda, m: torque / lambda (default {DEFAULT_TORQUE_SCALE})")
+    parser.add_argument("--com", type=float, nargs="+", metavar="X",
+                        help="centre of mass (torque reference), 2 or 3 numbers (default: origin)")
+    parser.add_argument("--workers", default="auto",
+                        help=f"processes: an integer >= 1, or 'auto' (all cores from {AUTO_PARALLEL_MIN} grasps)")
+
+
+# ------------------------------------------------------------------ parsing
+
+class _Bad(Exception):
+    """A problem in one grasp; the caller adds the line number."""
+
+
+def _number(x, what: str) -> float:
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        raise _Bad(f"{what} must be a number, got {json.dumps(x)}")
+    if not math.isfinite(x):
+        raise _Bad(f"{what} must be finite, got {x}")
+    return float(x)
+
+
+def _vector(x, what: str, length: int | None = None, lengths=(2, 3)) -> list[float]:
+    if not isinstance(x, list):
+        raise _Bad(f"{what} must be a list of numbers, got {json.dumps(x)}")
+    v = [_number(e, f"{what}[{i}]") for i, e in enumerate(x)]
+    if length is not None and len(v) != length:
+        raise _Bad(f"{what} must have {length} numbers (like the contact points), got {len(v)}")
+    if length is None and len(v) not in lengths:
+        raise _Bad(f"{what} must have 2 or 3 numbers, got {len(v)}")
+    return v
+
+
+def _check_keys(obj: dict, allowed: set, what: str) -> None:
+    extra = sorted(set(obj) - allowed)
+    if extra:
+        raise _Bad(f"{what}: unknown key {extra[0]!r} (allowed: {', '.join(sorted(allowed))})")
+
+
+def parse_grasp(obj, defaults: dict):
+    """Build (Grasp, MetricParams) from one decoded JSON object; raises _Bad."""
+    from planning.quality import Contact, Grasp, MetricParams
+
+    if not isinstance(obj, dict):
+        raise _Bad(f"a grasp must be a JSON object, got {type(obj).__name__}")
+    _check_keys(obj, _GRASP_KEYS, "grasp")
+    if "contacts" not in obj:
+        raise _Bad("missing field 'contacts'")
+    contacts_in = obj["contacts"]
+    if not isinstance(contacts_in, list):
+        raise _Bad("'contacts' must be a list")
+    settings = dict(defaults)
+    for key in ("mu", "k", "torque_scale"):
+        if key in obj:
+            settings[key] = _number(obj[key], f"'{key}'")
+    if "edges" in obj:
+        e = obj["edges"]
+        if isinstance(e, bool) or not isinstance(e, int):
+            raise _Bad(f"'edges' must be an integer, got {json.dumps(e)}")
+        settings["edges"] = e
+    try:
+        params = MetricParams(mu=settings["mu"], k=settings["k"], edges=settings["edges"],
+                              torque_scale=settings["torque_scale"])
+    except ValueError as exc:
+        raise _Bad(str(exc)) from None
+    dim = None
+    contacts = []
+    for i, c in enumerate(contacts_in):
+        what = f"contact {i}"
+        if not isinstance(c, dict):
+            raise _Bad(f"{what} must be a JSON object")
+        _check_keys(c, _CONTACT_KEYS, what)
+        for key in ("point", "normal"):
+            if key not in c:
+                raise _Bad(f"{what}: missing field '{key}'")
+        p = _vector(c["point"], f"{what} 'point'", length=dim)
+        dim = len(p)
+        n = _vector(c["normal"], f"{what} 'normal'", length=dim)
+        norm = math.sqrt(sum(x * x for x in n))
+        if abs(norm - 1.0) > _NORMAL_SLACK:
+            raise _Bad(f"{what} 'normal' must be a unit vector, got norm {norm:.6g}")
+        n = [x / norm for x in n]
+        u = _vector(c["tangent"], f"{what} 'tangent'", length=dim) if c.get("tangent") is not None else None
+        kap = None
+        if c.get("curvature") is not None:
+            kap = _vector(c["curvature"], f"{what} 'curvature'", lengths=range(0, 10**9))
+            m = params.edges_for(dim)
+            if len(kap) != m:
+                raise _Bad(f"{what} 'curvature' must have {m} values (one per cone edge), got {len(kap)}")
+        try:
+            contacts.append(Contact(p, n, tangent=u, curvature=kap))
+        except ValueError as exc:
+            raise _Bad(f"{what}: {exc}") from None
+    com = obj.get("com", defaults.get("com"))
+    if com is not None:
+        com = _vector(com, "'com'", length=dim)
+    try:
+        grasp = Grasp(tuple(contacts), com=com if com is not None or dim is None else [0.0] * dim)
+    except ValueError as exc:
+        raise _Bad(str(exc)) from None
+    return grasp, params
+
+
+def read_grasps(path: str, defaults: dict):
+    """Parse FILE into lists of grasps and params; raises UsageError naming the problem."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise UsageError(f"cannot read {path}: no such file") from None
+    except IsADirectoryError:
+        raise UsageError(f"cannot read {path}: is a directory") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise UsageError(f"cannot read {path}: {getattr(exc, 'strerror', None) or exc}") from None
+    if not text.strip():
+        raise UsageError(f"{path} is empty (expected JSON Lines or one JSON object)")
+    records: list[tuple[int, object]] = []
+    try:
+        whole = json.loads(text)
+    except json.JSONDecodeError:
+        whole = None
+    single = isinstance(whole, dict) and len(text.strip().splitlines()) > 1
+    if single:
+        records = [(0, whole)]
+    else:
+        for i, line in enumerate(text.splitlines(), start=1):
+            if not line.strip():
+                continue
+            try:
+                records.append((i, json.loads(line)))
+            except json.JSONDecodeError as exc:
+                raise UsageError(f"{path} line {i}: invalid JSON: {exc.msg} (column {exc.colno})") from None
+    grasps, params = [], []
+    for line_no, obj in records:
+        try:
+            g, p = parse_grasp(obj, defaults)
+        except _Bad as exc:
+            where = "(the grasp)" if single else f"line {line_no}"
+            raise UsageError(f"{path} {where}: {exc}") from None
+        grasps.append(g)
+        params.append(p)
+    return grasps, params
+
+
+def _workers(value: str, n: int) -> int:
+    if value == "auto":
+        return (os.cpu_count() or 1) if n >= AUTO_PARALLEL_MIN else 1
+    try:
+        w = int(value)
+    except ValueError:
+        raise UsageError(f"--workers must be an integer >= 1 or 'auto', got {value!r}") from None
+    if w < 1:
+        raise UsageError(f"--workers must be >= 1, got {w}")
+    return w
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent if str(path.parent) else ".")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def run(args) -> int:
+    from planning.quality import evaluate_batch
+
+    for name in ("mu", "k", "torque_scale"):
+        v = getattr(args, name)
+        if not math.isfinite(v):
+            raise UsageError(f"--{name.replace('_', '-')} must be finite, got {v}")
+    if args.com is not None and len(args.com) not in (2, 3):
+        raise UsageError(f"--com needs 2 or 3 numbers, got {len(args.com)}")
+    if args.com is not None and not all(math.isfinite(x) for x in args.com):
+        raise UsageError("--com must be finite")
+    defaults = {"mu": args.mu, "k": args.k, "edges": args.edges, "torque_scale": args.torque_scale,
+                "com": None if args.com is None else list(args.com)}
+    try:
+        from planning.quality import MetricParams
+
+        MetricParams(mu=args.mu, k=args.k, edges=args.edges, torque_scale=args.torque_scale)
+    except ValueError as exc:
+        raise UsageError(f"bad option: {exc}") from None
+    if args.output is not None:
+        out_dir = Path(args.output).resolve().parent
+        if not out_dir.is_dir():
+            raise UsageError(f"cannot write {args.output}: directory {out_dir} does not exist")
+    grasps, params = read_grasps(args.input, defaults)
+    workers = _workers(args.workers, len(grasps))
+    try:
+        results = evaluate_batch(grasps, params, workers=workers)
+    except ValueError as exc:  # e.g. a dimension mismatch between a grasp and --com
+        raise UsageError(str(exc)) from None
+    text = "".join(json.dumps(r.to_dict()) + "\n" for r in results)
+    if args.output is None:
+        sys.stdout.write(text)
+    else:
+        _write_atomic(Path(args.output), text)
+    return 0
