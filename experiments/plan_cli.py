@@ -1,0 +1,55 @@
+"""``ncgrasp plan``: plan grasps on a shipped object or any watertight mesh file.
+
+    ncgrasp plan --object bottle --planner nc --grasps 100 --seed 0 --out bottle_nc.json
+
+Prints the number of grasps found, the wall time and grasps/s (generation and
+evaluation separately), and writes a grasp database (``planning.grasp_db``).
+A bad mesh (missing, not watertight, NaN, empty, degenerate) exits with
+status 2 and one line on stderr.
+"""
+from __future__ import annotations
+
+import argparse
+
+from experiments.errors import UsageError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--object", required=True, help="shipped object name or path of a mesh file")
+    parser.add_argument("--planner", required=True, choices=["nc", "random"])
+    parser.add_argument("--grasps", type=int, default=100, help="valid grasps to find (default 100)")
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument("--time-budget", type=float, default=120.0, help="stop after this many seconds")
+    parser.add_argument("--out", required=True, help="output grasp database (.json)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from planning.grasp_cache import make_planner, resolve_object
+    from planning.grasp_db import GraspDatabase
+    from planning.mesh_checks import MeshError
+    from planning.sampler import PlannerParams, PlanStatus
+
+    if args.grasps < 1:
+        raise UsageError(f"--grasps must be >= 1, got {args.grasps}")
+    if not args.time_budget > 0:
+        raise UsageError(f"--time-budget must be > 0, got {args.time_budget}")
+    try:
+        obj = resolve_object(args.object)
+    except MeshError as exc:
+        raise UsageError(str(exc)) from None
+    sampler = make_planner(args.planner, obj, PlannerParams(time_budget_s=args.time_budget))
+    result = sampler.plan(args.grasps, args.seed)
+    db = GraspDatabase.from_plan(result, sampler, args.seed, obj.name, sampler.obj.sha256)
+    try:
+        db.save(args.out)
+    except OSError as exc:
+        raise UsageError(f"cannot write {args.out}: {exc}") from None
+    gen = len(result.grasps) / result.time_generate_s if result.time_generate_s > 0 else 0.0
+    print(f"{obj.name} / {args.planner}: {len(result.grasps)} of {args.grasps} grasps "
+          f"({result.status.value}) from {result.n_candidates} candidates in {result.time_s:.3f} s "
+          f"= {result.grasps_per_s:.1f} grasps/s "
+          f"[generation {result.time_generate_s:.3f} s = {gen:.1f} grasps/s; "
+          f"kappa + metrics {result.time_evaluate_s:.3f} s] -> {args.out}")
+    if result.status is PlanStatus.NO_CONCAVE_REGION:
+        print(result.message)
+    return 0

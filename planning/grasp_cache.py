@@ -1,0 +1,161 @@
+"""The per-user grasp-database cache used by the station and the campaign.
+
+``get_or_build(object_or_mesh, planner)`` returns the database of one object
+and planner, building it on first use and afterwards only loading it.  The
+file name carries a key hashed from everything that determines the grasps:
+the mesh's sha256, the hand SDF's sha256, the planner, every planner/closing/
+metric parameter, the number of grasps, the seed and the schema version — so a
+changed mesh or parameter gets a new database and a cached one is never
+re-planned.  Builds write to a temporary file and ``os.replace`` it into place,
+so two processes building the same database at once both end with a complete
+file (the last rename wins; both contents are equal up to timing stats).
+
+Location: ``$NCGRASP_CACHE_DIR``, else ``$XDG_CACHE_HOME/ncgrasp``, else
+``~/.cache/ncgrasp``.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from planning.grasp_db import SCHEMA_VERSION, DatabaseError, GraspDatabase
+from planning.mesh_checks import MeshError, load_mesh, mesh_sha256
+from planning.sampler import PlannerParams
+
+__all__ = ["PLANNERS", "DEFAULT_N_GRASPS", "DEFAULT_SEED", "ResolvedObject", "resolve_object",
+           "make_planner", "cache_dir", "cache_key", "get_or_build"]
+
+PLANNERS = ("nc", "random")
+#: grasps per cached database
+DEFAULT_N_GRASPS = 100
+#: seed of cached databases
+DEFAULT_SEED = 0
+
+
+@dataclass(frozen=True)
+class ResolvedObject:
+    """An object to plan on: its name, validated mesh (in O) and centre of mass (in O)."""
+
+    name: str
+    mesh: trimesh.Trimesh
+    com: np.ndarray
+    mesh_path: Path
+
+
+def resolve_object(object_or_mesh: str | os.PathLike) -> ResolvedObject:
+    """A shipped object's name (``models.objects.names()``) or a mesh file path.
+
+    Raises
+    ------
+    planning.mesh_checks.MeshError
+        Unknown name / missing file / bad mesh.
+    """
+    import models.objects as mo
+
+    s = str(object_or_mesh)
+    if s in mo.names():
+        path = Path(mo.mesh_path(s))
+        mesh = load_mesh(path)
+        return ResolvedObject(s, mesh, np.asarray(mo.info(s).com, dtype=float), path)
+    path = Path(s)
+    if not path.suffix:
+        raise MeshError(f"{s!r} is neither a shipped object ({', '.join(mo.names())}) nor a mesh file")
+    mesh = load_mesh(path)
+    return ResolvedObject(path.stem, mesh, np.asarray(mesh.center_mass, dtype=float), path)
+
+
+def make_planner(planner: str, obj: ResolvedObject, params: PlannerParams | None = None):
+    """The sampler of a planner name for an object."""
+    if planner == "nc":
+        from planning.nc_planner import NCPlanner
+
+        return NCPlanner(obj.mesh, params=params, com=obj.com)
+    if planner == "random":
+        from planning.random_planner import RandomPlanner
+
+        return RandomPlanner(obj.mesh, params=params, com=obj.com)
+    raise ValueError(f"unknown planner {planner!r} (choose from {', '.join(PLANNERS)})")
+
+
+def cache_dir(override: str | os.PathLike | None = None) -> Path:
+    """The cache directory (created if missing)."""
+    if override is not None:
+        d = Path(override)
+    elif os.environ.get("NCGRASP_CACHE_DIR"):
+        d = Path(os.environ["NCGRASP_CACHE_DIR"])
+    elif os.environ.get("XDG_CACHE_HOME"):
+        d = Path(os.environ["XDG_CACHE_HOME"]) / "ncgrasp"
+    else:
+        d = Path.home() / ".cache" / "ncgrasp"
+    d.mkdir(parents=True, exist_ok=True)
+    return d
+
+
+_cache_dir = cache_dir  # get_or_build's parameter of the same name shadows the function
+
+
+def _file_sha(path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def cache_key(mesh_sha: str, planner: str, params: PlannerParams, n_grasps: int, seed: int) -> str:
+    """Hex key of a database: mesh + hand + planner + parameters + count + seed + schema."""
+    import models
+
+    pp = params.to_dict()
+    pp.pop("time_budget_s")  # how long we may wait does not change the grasps
+    blob = json.dumps({"mesh": mesh_sha, "hand": _file_sha(models.hand_sdf_path()), "planner": planner,
+                       "params": pp, "n_grasps": int(n_grasps), "seed": int(seed),
+                       "schema": SCHEMA_VERSION}, sort_keys=True, default=str)
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+def build(obj: ResolvedObject, planner: str, params: PlannerParams | None = None,
+          n_grasps: int = DEFAULT_N_GRASPS, seed: int = DEFAULT_SEED) -> GraspDatabase:
+    """Plan and return a database (not cached). On a mesh where the planner cannot
+    run (NC on a convex object) the database is empty and its status says why."""
+    params = params if params is not None else PlannerParams()
+    sampler = make_planner(planner, obj, params)
+    result = sampler.plan(n_grasps, seed)
+    return GraspDatabase.from_plan(result, sampler, seed, obj.name, sampler.obj.sha256)
+
+
+def get_or_build(object_name_or_mesh_path, planner: str, params: PlannerParams | None = None,
+                 cache_dir: str | os.PathLike | None = None, n_grasps: int = DEFAULT_N_GRASPS,
+                 seed: int = DEFAULT_SEED) -> GraspDatabase:
+    """The cached database of an object and planner, built on first use.
+
+    Parameters
+    ----------
+    object_name_or_mesh_path : str or path — a shipped object's name or a mesh file
+    planner : "nc" or "random"
+    params : PlannerParams, optional — default ``PlannerParams()``
+    cache_dir : path, optional — default :func:`cache_dir`
+    n_grasps, seed : int — size and seed of the database
+
+    Returns
+    -------
+    GraspDatabase — validated against the mesh's hash
+    """
+    if planner not in PLANNERS:
+        raise ValueError(f"unknown planner {planner!r} (choose from {', '.join(PLANNERS)})")
+    params = params if params is not None else PlannerParams()
+    obj = resolve_object(object_name_or_mesh_path)
+    sha = mesh_sha256(obj.mesh)
+    key = cache_key(sha, planner, params, n_grasps, seed)
+    path = _cache_dir(cache_dir) / f"{obj.name}-{planner}-{key[:20]}.json"
+    if path.exists():
+        try:
+            return GraspDatabase.load(path, expected_mesh_sha256=sha)
+        except DatabaseError as exc:
+            print(f"ncgrasp: rebuilding the cached grasp database ({exc})", file=sys.stderr)
+    db = build(obj, planner, params, n_grasps, seed)
+    db.save(path)  # atomic: tmp file + os.replace
+    return db

@@ -1,0 +1,302 @@
+"""The grasp sampler shared by the NC and random planners.
+
+A planner is a :class:`GraspSampler` with ONE overridable step,
+:meth:`GraspSampler.propose`, which draws a batch of candidate hand poses
+(palm pose ``X_OH``, open pre-shape, which fingers close, and any contact
+fixed by construction).  Everything else is common and identical for every
+planner: the closing simulation, the three-finger-contact test, κ at each
+contact (:func:`planning.curvature.mesh_kappa` along the friction pyramid's
+edge directions), and the standard and NC metrics
+(:func:`planning.quality.evaluate`).
+
+Determinism: the candidate stream depends only on the seed (one
+``numpy.random.Generator``), and grasps are kept in candidate order, so
+stopping at ``n_grasps`` gives the same grasps for the same seed.  A time
+budget can stop earlier (status ``TIME_BUDGET``).
+"""
+from __future__ import annotations
+
+import abc
+import enum
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import trimesh
+
+from planning import curvature, friction
+from planning.closing import (ClosingParams, ClosingStatus, HandContact, ObjectGeometry,
+                              close_fingers, prepare_object)
+from planning.hand import HandModel, load_hand_model
+from planning.quality import Contact, Grasp, GraspQuality, MetricParams, evaluate
+
+__all__ = ["PlannerParams", "PlanStatus", "CandidateBatch", "PlannedGrasp", "PlanResult",
+           "GraspSampler", "contact_directions"]
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    """Parameters common to every planner (never tuned per planner).
+
+    Attributes
+    ----------
+    batch_size : int — candidates proposed and closed per batch
+    time_budget_s : float — stop after this wall time (s)
+    max_candidates : int — stop after this many candidates
+    kappa_h : float — the metric's step h (m), for κ at the contacts
+    closing : ClosingParams
+    metric : MetricParams
+    """
+
+    batch_size: int = 64
+    time_budget_s: float = 120.0
+    max_candidates: int = 200_000
+    kappa_h: float = curvature.DEFAULT_H
+    closing: ClosingParams = field(default_factory=ClosingParams)
+    metric: MetricParams = field(default_factory=MetricParams)
+
+    def __post_init__(self):
+        if int(self.batch_size) != self.batch_size or self.batch_size < 1:
+            raise ValueError(f"batch_size must be an integer >= 1, got {self.batch_size!r}")
+        if not (np.isfinite(self.time_budget_s) and self.time_budget_s > 0):
+            raise ValueError(f"time_budget_s must be > 0, got {self.time_budget_s!r}")
+        if int(self.max_candidates) != self.max_candidates or self.max_candidates < 1:
+            raise ValueError(f"max_candidates must be an integer >= 1, got {self.max_candidates!r}")
+        if not (np.isfinite(self.kappa_h) and self.kappa_h > 0):
+            raise ValueError(f"kappa_h must be > 0, got {self.kappa_h!r}")
+
+    def to_dict(self) -> dict:
+        from dataclasses import asdict
+
+        return asdict(self)
+
+
+class PlanStatus(str, enum.Enum):
+    COMPLETE = "complete"                      #: n_grasps valid grasps found
+    TIME_BUDGET = "time_budget"                #: stopped by the time budget
+    CANDIDATE_LIMIT = "candidate_limit"        #: stopped by max_candidates
+    NO_CONCAVE_REGION = "no_concave_region"    #: NC planner: the mesh has no concave edges
+
+
+@dataclass(frozen=True)
+class CandidateBatch:
+    """What :meth:`GraspSampler.propose` returns.
+
+    Attributes
+    ----------
+    X_OH : (b, 4, 4) — palm poses in O
+    q_open : (b, n_q) — open pre-shapes (rad)
+    close : tuple of int — the fingers that close (0-based)
+    fixed : tuple of length b, each None or a :class:`HandContact` placed by
+        construction (it replaces the closing's contact of that finger)
+    skip_clearance_finger : int or None — finger placed in contact on purpose,
+        checked against ``penetration_tol`` by the proposer itself
+    rejected : (b,) bool or None — candidates the proposer already found
+        penetrating (counted as open-hand penetrations, not closed)
+    """
+
+    X_OH: np.ndarray
+    q_open: np.ndarray
+    close: tuple
+    fixed: tuple
+    skip_clearance_finger: int | None = None
+    rejected: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class PlannedGrasp:
+    """One valid grasp: three finger contacts, κ and both metrics.
+
+    Attributes
+    ----------
+    X_OH : (4, 4) — palm pose in O
+    q_open : (n_q,) — the open pre-shape it was closed from (rad)
+    q : (n_q,) — joint angles at contact (rad)
+    contacts : tuple of 3 HandContact — one per finger (its most distal touching flange)
+    kappa : (3, m) — κ along the m pyramid-edge directions at each contact (1/m)
+    quality : GraspQuality — standard and expanded (NC) metrics
+    candidate : int — index of the candidate in the seed's stream
+    """
+
+    X_OH: np.ndarray
+    q_open: np.ndarray
+    q: np.ndarray
+    contacts: tuple
+    kappa: np.ndarray
+    quality: GraspQuality
+    candidate: int
+
+
+@dataclass
+class PlanResult:
+    """Outcome of one planning run."""
+
+    planner: str
+    status: PlanStatus
+    grasps: list
+    n_requested: int
+    n_candidates: int = 0
+    n_open_penetrating: int = 0
+    n_not_three_fingers: int = 0
+    n_kappa_failed: int = 0          #: valid closings dropped because mesh_kappa raised
+    time_s: float = 0.0
+    time_generate_s: float = 0.0     #: proposing + closing + contact extraction
+    time_evaluate_s: float = 0.0     #: κ + standard and NC metrics
+    message: str = ""
+
+    @property
+    def grasps_per_s(self) -> float:
+        return len(self.grasps) / self.time_s if self.time_s > 0 else 0.0
+
+
+def contact_directions(normal: np.ndarray, m: int) -> tuple:
+    """The contact frame and the m pyramid-edge tangent directions.
+
+    Parameters
+    ----------
+    normal : (3,) — unit outward normal
+    m : int — pyramid edges
+
+    Returns
+    -------
+    u : (3,) — the tangent (edge 0), :func:`planning.friction.default_tangent`
+    directions : (m, 3) — ``cos a_j u + sin a_j w``
+    """
+    t, u, w = friction.contact_frame(normal)
+    a = friction.edge_angles(m)
+    return u, np.cos(a)[:, None] * u + np.sin(a)[:, None] * w
+
+
+class GraspSampler(abc.ABC):
+    """Base of the planners: override :meth:`propose` only.
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh — watertight, metres, object frame O
+    hand : HandModel, optional — default: the station's hand SDF
+    params : PlannerParams, optional
+    com : (3,) optional — centre of mass in O (torque reference); default the mesh's
+    """
+
+    #: short planner name stored in databases ("nc", "random")
+    name: str = "base"
+
+    def __init__(self, mesh: trimesh.Trimesh, hand: HandModel | None = None,
+                 params: PlannerParams | None = None, com: np.ndarray | None = None):
+        self.params = params if params is not None else PlannerParams()
+        self.obj: ObjectGeometry = prepare_object(mesh, self.params.closing)
+        self.mesh = self.obj.mesh
+        self.hand = hand if hand is not None else load_hand_model()
+        self.com = np.asarray(self.mesh.center_mass if com is None else com, dtype=float)
+
+    def applicable(self) -> str | None:
+        """None if the planner can run on this mesh, else the reason it cannot."""
+        return None
+
+    @abc.abstractmethod
+    def propose(self, rng: np.random.Generator, n: int) -> CandidateBatch:
+        """Draw n candidate hand poses (the one step a planner defines)."""
+
+    def planner_config(self) -> dict:
+        """Planner-specific parameters to store in a database header."""
+        return {}
+
+    # --- common machinery -------------------------------------------------
+    def _finger_contacts(self, contacts, fixed) -> tuple | None:
+        """One contact per finger (its most distal touching flange), or None."""
+        chosen = {}
+        for c in contacts:
+            if c.finger not in chosen or c.flange > chosen[c.finger].flange:
+                chosen[c.finger] = c
+        if fixed is not None:
+            chosen[fixed.finger] = fixed
+        if len(chosen) < len(self.hand.fingers):
+            return None
+        return tuple(chosen[i] for i in sorted(chosen))
+
+    def evaluate_contacts(self, contacts) -> tuple:
+        """κ at each contact and both metrics: -> (kappa (k, m), GraspQuality)."""
+        m = self.params.metric.edges
+        kappas, qc = [], []
+        for c in contacts:
+            u, dirs = contact_directions(c.n_O, m)
+            k = curvature.mesh_kappa(self.mesh, c.p_OC, c.n_O, dirs, h=self.params.kappa_h)
+            kappas.append(k)
+            qc.append(Contact(point=c.p_OC, normal=c.n_O, tangent=u, curvature=k))
+        quality = evaluate(Grasp(tuple(qc), com=self.com), self.params.metric)
+        return np.array(kappas), quality
+
+    def plan(self, n_grasps: int, seed: int, evaluate_quality: bool = True) -> PlanResult:
+        """Sample until ``n_grasps`` valid three-finger grasps (or a budget runs out).
+
+        Parameters
+        ----------
+        n_grasps : int >= 1
+        seed : int — seeds the one Generator of this run
+        evaluate_quality : bool — False skips κ and the metrics (timing of
+            generation alone; the grasps then carry ``quality=None``)
+        """
+        if int(n_grasps) != n_grasps or n_grasps < 1:
+            raise ValueError(f"n_grasps must be an integer >= 1, got {n_grasps!r}")
+        result = PlanResult(planner=self.name, status=PlanStatus.COMPLETE, grasps=[],
+                            n_requested=int(n_grasps))
+        reason = self.applicable()
+        if reason is not None:
+            result.status = PlanStatus.NO_CONCAVE_REGION
+            result.message = reason
+            return result
+        rng = np.random.default_rng(seed)
+        p = self.params
+        t0 = time.perf_counter()
+        while len(result.grasps) < n_grasps:
+            if time.perf_counter() - t0 > p.time_budget_s:
+                result.status = PlanStatus.TIME_BUDGET
+                break
+            if result.n_candidates >= p.max_candidates:
+                result.status = PlanStatus.CANDIDATE_LIMIT
+                break
+            tg = time.perf_counter()
+            batch = self.propose(rng, p.batch_size)
+            n_b = len(batch.X_OH)
+            keep = np.ones(n_b, dtype=bool) if batch.rejected is None else ~np.asarray(batch.rejected)
+            kept = np.flatnonzero(keep)
+            closed = [None] * n_b
+            if len(kept):
+                for b, r in zip(kept, close_fingers(self.hand, self.obj, batch.X_OH[kept], batch.q_open[kept],
+                                                    batch.close, p.closing,
+                                                    skip_clearance_finger=batch.skip_clearance_finger)):
+                    closed[b] = r
+            base = result.n_candidates
+            result.n_candidates += n_b
+            valid = []
+            for b, r in enumerate(closed):
+                if r is None or r.status is not ClosingStatus.OK:
+                    result.n_open_penetrating += 1
+                    continue
+                contacts = self._finger_contacts(r.contacts, batch.fixed[b])
+                if contacts is None:
+                    result.n_not_three_fingers += 1
+                    continue
+                valid.append((b, r, contacts))
+            result.time_generate_s += time.perf_counter() - tg
+            te = time.perf_counter()
+            for b, r, contacts in valid:
+                if len(result.grasps) >= n_grasps:
+                    break
+                if evaluate_quality:
+                    try:
+                        kappa, quality = self.evaluate_contacts(contacts)
+                    except ValueError:  # mesh_kappa found no section through a contact
+                        result.n_kappa_failed += 1
+                        continue
+                else:
+                    kappa, quality = np.zeros((len(contacts), p.metric.edges)), None
+                result.grasps.append(PlannedGrasp(X_OH=batch.X_OH[b].copy(), q_open=batch.q_open[b].copy(),
+                                                  q=r.q.copy(), contacts=contacts, kappa=kappa,
+                                                  quality=quality, candidate=base + b))
+            result.time_evaluate_s += time.perf_counter() - te
+        result.time_s = time.perf_counter() - t0
+        if result.status is not PlanStatus.COMPLETE and not result.message:
+            result.message = (f"{self.name}: found {len(result.grasps)} of {n_grasps} grasps "
+                              f"({result.status.value}) after {result.n_candidates} candidates")
+        return result
