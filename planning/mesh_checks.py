@@ -17,8 +17,9 @@ __all__ = ["MeshError", "load_mesh", "validate_mesh", "mesh_sha256"]
 
 #: smallest accepted bounding-box diagonal (m); below this the mesh is degenerate
 MIN_DIAGONAL_M = 1e-3
-#: smallest accepted enclosed volume relative to the bounding box volume
-MIN_RELATIVE_VOLUME = 1e-4
+#: smallest accepted isoperimetric ratio volume / area**1.5 (a sphere has 0.094;
+#: a 10 x 10 cm plate 0.5 mm thick 1.8e-3); below it the mesh is flat (degenerate)
+MIN_ISOPERIMETRIC_RATIO = 1e-4
 
 
 class MeshError(ValueError):
@@ -71,12 +72,12 @@ def validate_mesh(mesh: trimesh.Trimesh, name: str = "mesh") -> trimesh.Trimesh:
     if not mesh.is_winding_consistent:
         raise MeshError(f"{name}: the mesh's faces are not consistently wound")
     volume = float(mesh.volume)
-    box_volume = float(np.prod(np.maximum(mesh.extents, 1e-12)))
     if volume <= 0.0:
         raise MeshError(f"{name}: the mesh encloses a non-positive volume ({volume:.3g} m^3); "
                         "are its normals inverted?")
-    if volume < MIN_RELATIVE_VOLUME * box_volume:
-        raise MeshError(f"{name}: the mesh is degenerate (volume {volume:.3g} m^3 is nearly zero)")
+    if volume < MIN_ISOPERIMETRIC_RATIO * float(mesh.area) ** 1.5:
+        raise MeshError(f"{name}: the mesh is degenerate (volume {volume:.3g} m^3 is nearly zero for "
+                        f"its area {float(mesh.area):.3g} m^2: a flat or collapsed surface)")
     return mesh
 
 

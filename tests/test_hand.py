@@ -1,0 +1,141 @@
+"""Hand kinematics (against Drake's own FK of the same SDF) and the closing simulation."""
+import numpy as np
+import pytest
+import trimesh
+
+from planning.closing import ClosingParams, ClosingStatus, close_fingers, prepare_object
+from planning.hand import load_hand_model, rotation_about
+from planning.mesh_geometry import SignedDistanceGrid, closest_points, signed_distance, winding_numbers
+
+
+@pytest.fixture(scope="module")
+def hand():
+    return load_hand_model()
+
+
+@pytest.fixture(scope="module")
+def sphere():
+    return trimesh.creation.icosphere(subdivisions=3, radius=0.03)
+
+
+def test_rotation_about_matches_axis_angle():
+    R = rotation_about(np.array([0.0, 0.0, 1.0]), np.array([np.pi / 2]))[0]
+    assert np.allclose(R @ [1, 0, 0], [0, 1, 0])
+    Rs = rotation_about(np.array([1.0, 0, 0]), np.linspace(-3, 3, 7))
+    assert np.allclose(Rs @ np.swapaxes(Rs, 1, 2), np.eye(3))
+
+
+def test_joint_names_and_limits_match_the_generator(hand):
+    from models.dora_hand import joint_limits, joint_names
+
+    assert list(hand.joint_names) == list(joint_names())
+    lim = joint_limits()
+    assert np.allclose(hand.lower, [lim[n][0] for n in hand.joint_names])
+    assert np.allclose(hand.upper, [lim[n][1] for n in hand.joint_names])
+
+
+def test_numpy_fk_matches_drake(hand):
+    """Pad frames from the numpy chain equal Drake's FK of the same SDF at random q."""
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import MultibodyPlant
+
+    import models
+
+    plant = MultibodyPlant(0.0)
+    parser = Parser(plant)
+    models.register_package(parser)
+    parser.AddModels(str(models.hand_sdf_path()))
+    plant.Finalize()
+    ctx = plant.CreateDefaultContext()
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        q = rng.uniform(hand.lower, hand.upper)
+        for name, v in zip(hand.joint_names, q):
+            plant.GetJointByName(name).set_angle(ctx, v)
+        pads = hand.pad_poses(q)
+        palm = plant.GetFrameByName("palm")
+        for i in range(3):
+            for j in range(3):
+                X = plant.CalcRelativeTransform(ctx, palm, plant.GetFrameByName(f"finger{i + 1}_pad{j + 1}"))
+                assert np.allclose(pads[i, j], X.GetAsMatrix4(), atol=1e-12)
+        X_tcp = plant.CalcRelativeTransform(ctx, palm, plant.GetFrameByName("tcp"))
+        assert np.allclose(hand.X_HT, X_tcp.GetAsMatrix4())
+
+
+def test_exact_queries_on_a_box():
+    box = trimesh.creation.box([0.06, 0.04, 0.08])
+    p = np.array([[0.05, 0.0, 0.0], [0.0, 0.0, 0.0], [0.04, 0.03, 0.05]])
+    cp, d, _, n = closest_points(box, p)
+    assert np.allclose(cp[0], [0.03, 0, 0]) and np.isclose(d[0], 0.02) and np.allclose(n[0], [1, 0, 0])
+    assert np.isclose(d[1], 0.02)  # centre: nearest faces are the +-y ones
+    assert np.isclose(d[2], np.linalg.norm([0.01, 0.01, 0.01]))
+    assert np.allclose(winding_numbers(box, p), [0, 1, 0], atol=1e-9)
+    assert np.allclose(signed_distance(box, p), [0.02, -0.02, np.sqrt(3) * 0.01])
+
+
+def test_sdf_grid_close_to_exact_near_the_surface(sphere):
+    grid = SignedDistanceGrid.build(sphere, spacing=0.002)
+    rng = np.random.default_rng(0)
+    d = rng.normal(size=(300, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    p = d * rng.uniform(0.02, 0.04, (300, 1))
+    exact = signed_distance(sphere, p)
+    err = np.abs(grid(p) - exact)
+    band = np.abs(exact) < 0.004  # the near band: dense-sample distances
+    assert band.sum() > 50 and err[band].max() < 6e-4
+    assert err.max() < grid.spacing  # far field: distance transform, error below one voxel
+    assert np.all(np.sign(grid(p[np.abs(exact) > 1e-3])) == np.sign(exact[np.abs(exact) > 1e-3]))
+
+
+def _palm_below(z):
+    X = np.eye(4)
+    X[2, 3] = z
+    return X
+
+
+def test_closing_touches_without_penetrating(hand, sphere):
+    params = ClosingParams()
+    obj = prepare_object(sphere, params)
+    from models.dora_hand import open_configuration
+
+    q_open = np.array([open_configuration()[n] for n in hand.joint_names])
+    X = np.stack([_palm_below(-0.10), _palm_below(-0.09)])
+    X[1, 0, 3] = 0.006
+    res = close_fingers(hand, obj, X, np.stack([q_open, q_open]), (0, 1, 2), params)
+    for r, X_OH in zip(res, X):
+        assert r.status is ClosingStatus.OK
+        assert r.fingers_in_contact() == {0, 1, 2}
+        assert np.all(r.q <= hand.upper + 1e-12) and np.all(r.q >= hand.lower - 1e-12)
+        P = hand.all_points_H(r.q) @ X_OH[:3, :3].T + X_OH[:3, 3]
+        near = np.abs(np.linalg.norm(P, axis=1) - 0.03) < 0.01
+        assert signed_distance(sphere, P[near]).min() >= -params.penetration_tol
+        for c in r.contacts:  # on the true mesh surface, unit outward normal, flange within tolerance
+            _, dist, _, _ = closest_points(sphere, c.p_OC[None])
+            assert dist[0] < 1e-9
+            assert np.isclose(np.linalg.norm(c.n_O), 1.0) and c.n_O @ c.p_OC > 0
+            assert c.gap <= params.contact_tol
+
+
+def test_closing_is_mirror_symmetric(hand, sphere):
+    """An object centred between fingers 2 and 3 closes them to equal angles."""
+    obj = prepare_object(sphere)
+    from models.dora_hand import open_configuration
+
+    q_open = np.array([open_configuration()[n] for n in hand.joint_names])
+    (r,) = close_fingers(hand, obj, _palm_below(-0.10)[None], q_open[None])
+    # equal up to the SDF grid's sampling noise (its near-band samples are random, not mirror-symmetric)
+    assert np.allclose(r.q[hand.finger_slice(1)], r.q[hand.finger_slice(2)], atol=5e-3)
+    assert r.q[hand.finger_slice(1)][-1] > 0.3  # and they did close
+
+
+def test_open_hand_inside_the_object_is_rejected(hand, sphere):
+    obj = prepare_object(sphere)
+    (r,) = close_fingers(hand, obj, _palm_below(-0.02)[None], np.zeros((1, hand.n_q)))
+    assert r.status is ClosingStatus.OPEN_HAND_PENETRATES and r.contacts == ()
+
+
+def test_far_object_leaves_fingers_at_their_limits(hand, sphere):
+    obj = prepare_object(sphere)
+    (r,) = close_fingers(hand, obj, _palm_below(-0.5)[None], np.zeros((1, hand.n_q)))
+    assert r.status is ClosingStatus.OK and r.contacts == ()
+    assert np.allclose(r.q, hand.upper)

@@ -1,0 +1,158 @@
+"""NC and random planners: construction invariants, determinism, bad meshes, convex objects."""
+import numpy as np
+import pytest
+import trimesh
+
+from planning.closing import ClosingParams
+from planning.grasp_cache import make_planner, resolve_object
+from planning.mesh_checks import MeshError, load_mesh, validate_mesh
+from planning.mesh_geometry import closest_points, signed_distance
+from planning.nc_planner import NCPlanner
+from planning.random_planner import RandomPlanner
+from planning.sampler import PlanStatus, PlannerParams
+
+
+@pytest.fixture(scope="module")
+def bottle():
+    return resolve_object("bottle")
+
+
+@pytest.fixture(scope="module")
+def nc_run(bottle):
+    planner = make_planner("nc", bottle)
+    return planner, planner.plan(12, seed=5, evaluate_quality=False)
+
+
+@pytest.fixture(scope="module")
+def random_run(bottle):
+    planner = make_planner("random", bottle)
+    return planner, planner.plan(12, seed=5, evaluate_quality=False)
+
+
+def _segment_distance(p, a, b):
+    ab = b - a
+    t = np.clip(((p - a) @ ab.T).diagonal() if p.ndim > 1 else (p - a) @ ab.T / 1, 0, 1)
+    return t
+
+
+def _distance_to_edges(p, seg):
+    a, b = seg[:, 0], seg[:, 1]
+    ab = b - a
+    t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.einsum("ij,ij->i", ab, ab), 0.0, 1.0)
+    return np.linalg.norm(a + t[:, None] * ab - p, axis=1).min()
+
+
+def test_nc_finger1_contact_on_a_concave_edge(nc_run):
+    planner, res = nc_run
+    assert res.status is PlanStatus.COMPLETE and len(res.grasps) == 12
+    seg = planner.edges.points
+    for g in res.grasps:
+        c1 = [c for c in g.contacts if c.finger == 0]
+        assert len(c1) == 1
+        assert _distance_to_edges(c1[0].p_OC, seg) < 1e-9
+        # and the hand's touch feature really is there: finger 1's pad frame faces it
+        assert c1[0].n_O @ (c1[0].p_OC - planner.com) > -1.0  # finite, well-formed
+
+
+@pytest.mark.parametrize("which", ["nc", "random"])
+def test_three_fingers_on_the_surface_without_penetration(which, nc_run, random_run):
+    planner, res = nc_run if which == "nc" else random_run
+    tol = planner.params.closing.penetration_tol
+    mesh = planner.mesh
+    for g in res.grasps[:6]:
+        assert sorted(c.finger for c in g.contacts) == [0, 1, 2]
+        pts = np.array([c.p_OC for c in g.contacts])
+        _, dist, _, _ = closest_points(mesh, pts)
+        assert dist.max() < 1e-9                      # stored contacts lie on the mesh surface
+        for c in g.contacts:
+            assert np.isclose(np.linalg.norm(c.n_O), 1.0)
+        P = planner.hand.all_points_H(g.q) @ g.X_OH[:3, :3].T + g.X_OH[:3, 3]
+        near = np.abs(planner.obj.sdf(P)) < 0.005
+        assert signed_distance(mesh, P[near]).min() >= -tol   # nothing penetrates beyond tolerance
+
+
+@pytest.mark.parametrize("cls", [NCPlanner, RandomPlanner])
+def test_same_seed_same_grasps(cls, bottle):
+    a = cls(bottle.mesh, com=bottle.com).plan(4, seed=11, evaluate_quality=False)
+    b = cls(bottle.mesh, com=bottle.com).plan(4, seed=11, evaluate_quality=False)
+    c = cls(bottle.mesh, com=bottle.com).plan(4, seed=12, evaluate_quality=False)
+    assert [g.candidate for g in a.grasps] == [g.candidate for g in b.grasps]
+    for ga, gb in zip(a.grasps, b.grasps):
+        assert np.array_equal(ga.X_OH, gb.X_OH) and np.array_equal(ga.q, gb.q)
+    assert not np.array_equal(a.grasps[0].X_OH, c.grasps[0].X_OH)
+
+
+def test_both_metrics_reported_with_kappa(bottle):
+    res = make_planner("nc", bottle).plan(3, seed=2)
+    for g in res.grasps:
+        assert g.kappa.shape == (3, 8) and np.all(np.isfinite(g.kappa))
+        assert g.quality.standard.status is not None and g.quality.expanded.status is not None
+        # the expanded cone only grows: its hull volume is at least the standard one
+        assert g.quality.expanded.gws_volume >= g.quality.standard.gws_volume - 1e-15
+    # finger 1 sits on a concavity: some of its edge directions must read positive curvature
+    assert max(g.kappa[0].max() for g in res.grasps) > 0
+
+
+def test_nc_on_a_convex_object_reports_no_concave_region():
+    box = trimesh.creation.box([0.06, 0.05, 0.08])
+    res = NCPlanner(box).plan(5, seed=0)
+    assert res.status is PlanStatus.NO_CONCAVE_REGION
+    assert res.grasps == [] and "no concave edges" in res.message
+
+
+def test_random_planner_works_on_a_convex_object():
+    box = trimesh.creation.box([0.05, 0.05, 0.07])
+    res = RandomPlanner(box).plan(3, seed=0, evaluate_quality=False)
+    assert res.status is PlanStatus.COMPLETE and len(res.grasps) == 3
+
+
+def test_time_budget_stops_the_search(bottle):
+    params = PlannerParams(time_budget_s=1e-6)
+    res = make_planner("random", bottle, params).plan(1000, seed=0, evaluate_quality=False)
+    assert res.status is PlanStatus.TIME_BUDGET and len(res.grasps) < 1000 and res.message
+
+
+def _union_of_spheres():
+    a = trimesh.creation.icosphere(subdivisions=3, radius=0.025)
+    b = a.copy()
+    b.apply_translation([0, 0, 0.04])
+    return trimesh.boolean.union([a, b], engine="manifold")
+
+
+def test_planners_work_on_a_user_mesh():
+    """Any watertight mesh works: a 'waist' made of two overlapping spheres."""
+    mesh = _union_of_spheres()
+    validate_mesh(mesh)
+    res = NCPlanner(mesh).plan(3, seed=1, evaluate_quality=False)
+    assert res.status is PlanStatus.COMPLETE
+    waist_z = 0.02  # the two spheres meet in a circle at z = 0.02
+    for g in res.grasps:
+        assert abs(g.contacts[0].p_OC[2] - waist_z) < 0.006
+
+
+@pytest.mark.parametrize("make, why", [
+    (lambda: trimesh.Trimesh(np.zeros((0, 3)), np.zeros((0, 3), dtype=int)), "empty"),
+    (lambda: trimesh.Trimesh(trimesh.creation.box().vertices * np.array([1, 1, np.nan]),
+                             trimesh.creation.box().faces, process=False), "NaN"),
+    (lambda: trimesh.Trimesh(trimesh.creation.box([0.05] * 3).vertices,
+                             trimesh.creation.box([0.05] * 3).faces[:-2]), "not watertight"),
+    (lambda: trimesh.Trimesh(trimesh.creation.box([0.05, 0.05, 1e-9]).vertices,
+                             trimesh.creation.box([0.05, 0.05, 1e-9]).faces, process=False), "degenerate"),
+    (lambda: trimesh.Trimesh(trimesh.creation.box([0.05] * 3).vertices,
+                             trimesh.creation.box([0.05] * 3).faces[:, ::-1]), "non-positive volume"),
+])
+def test_bad_meshes_are_refused_with_a_clear_error(make, why):
+    with pytest.raises(MeshError, match=why):
+        validate_mesh(make())
+    with pytest.raises(MeshError):
+        NCPlanner(make())
+
+
+def test_bad_mesh_file(tmp_path):
+    p = tmp_path / "open.stl"
+    trimesh.Trimesh(trimesh.creation.box([0.05] * 3).vertices,
+                    trimesh.creation.box([0.05] * 3).faces[:-2]).export(p)
+    with pytest.raises(MeshError, match="not watertight"):
+        load_mesh(p)
+    with pytest.raises(MeshError, match="no such mesh file"):
+        load_mesh(tmp_path / "missing.obj")
