@@ -380,9 +380,33 @@ def write_sdf(path: str | os.PathLike = DEFAULT_SDF_PATH, params: HandParams | N
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description="Write the Dora Hand SDF.")
     parser.add_argument("--out", type=Path, default=DEFAULT_SDF_PATH)
+    parser.add_argument("--summary", action="store_true",
+                        help="print the default hand's parameters and joint limits instead of writing")
     args = parser.parse_args(argv)
+    if args.summary:
+        print(summary())
+        return 0
     print(write_sdf(args.out))
     return 0
+
+
+def summary(params: HandParams | None = None) -> str:
+    """Human-readable summary of the hand (sizes in mm, limits in rad, actuation)."""
+    p = params or HandParams()
+    limits = joint_limits(p)
+    lines = [
+        f"fingers x flanges: {p.n_fingers} x {p.n_flanges}",
+        f"palm: {' x '.join(f'{1000 * s:.0f}' for s in p.palm_size)} mm, {1000 * p.palm_mass:.0f} g",
+        f"flange: {1000 * p.flange_length:.0f} x {1000 * p.flange_width:.0f} x {1000 * p.flange_thickness:.0f} mm"
+        f" (length x width x thickness), {1000 * p.flange_mass:.0f} g",
+        f"joint limits [rad]: " + ", ".join(f"joint{j}: [{limits[joint_name(1, j)][0]:g}, {limits[joint_name(1, j)][1]:g}]"
+                                             for j in range(1, p.n_flanges + 1)),
+        f"open pre-shape: proximal {p.open_proximal:g} rad, others 0",
+        f"actuator: effort {p.effort:g} N m, velocity {p.velocity:g} rad/s, damping {p.damping:g} N m s/rad, "
+        f"reflected inertia {p.rotor_inertia * p.gear_ratio ** 2:.3g} kg m^2",
+        f"friction: mu_static {p.mu_static:g}, mu_dynamic {p.mu_dynamic:g}",
+    ]
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":  # pragma: no cover
