@@ -1,0 +1,100 @@
+"""Grasp database round trip, validation, ranking, and the per-user cache."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from planning import grasp_cache
+from planning.grasp_db import DatabaseError, GraspDatabase, Metric, metric_value
+
+
+@pytest.fixture(scope="module")
+def db():
+    obj = grasp_cache.resolve_object("bottle")
+    return grasp_cache.build(obj, "nc", n_grasps=4, seed=3)
+
+
+def test_round_trip_is_exact(db, tmp_path):
+    path = db.save(tmp_path / "db.json")
+    back = GraspDatabase.load(path, expected_mesh_sha256=db.header.mesh_sha256)
+    assert back.to_json() == db.to_json()
+    for a, b in zip(db.grasps, back.grasps):
+        assert np.array_equal(a.X_OH, b.X_OH) and np.array_equal(a.q_hand, b.q_hand)
+        assert np.array_equal(a.kappa, b.kappa) and a.expanded == b.expanded and a.standard == b.standard
+    assert back.header.joint_names[0] == "finger1_joint1" and len(back.grasps[0].q_hand) == 9
+    assert not list(tmp_path.glob(".*tmp"))  # no temporary file left behind
+
+
+def test_corrupted_truncated_and_mismatched_files_are_refused(db, tmp_path):
+    path = db.save(tmp_path / "db.json")
+    text = path.read_text()
+    (tmp_path / "trunc.json").write_text(text[: len(text) // 2])
+    with pytest.raises(DatabaseError, match="truncated"):
+        GraspDatabase.load(tmp_path / "trunc.json")
+    data = json.loads(text)
+    data["grasps"][0]["q_hand"][2] += 1e-3  # a flipped digit that still parses
+    (tmp_path / "flip.json").write_text(json.dumps(data))
+    with pytest.raises(DatabaseError, match="checksum"):
+        GraspDatabase.load(tmp_path / "flip.json")
+    data = json.loads(text)
+    data["grasps"].pop()  # a dropped record
+    (tmp_path / "short.json").write_text(json.dumps(data))
+    with pytest.raises(DatabaseError, match="holds 3"):
+        GraspDatabase.load(tmp_path / "short.json")
+    data = json.loads(text)
+    data["header"]["schema_version"] = 99
+    (tmp_path / "schema.json").write_text(json.dumps(data))
+    with pytest.raises(DatabaseError, match="schema version"):
+        GraspDatabase.load(tmp_path / "schema.json")
+    with pytest.raises(DatabaseError, match="different mesh"):
+        GraspDatabase.load(path, expected_mesh_sha256="0" * 64)
+    with pytest.raises(DatabaseError, match="no such"):
+        GraspDatabase.load(tmp_path / "missing.json")
+
+
+def test_top_k_by_enum_and_key_function(db):
+    top = db.top_k(Metric.NC_VOLUME, 2)
+    vols = sorted((g.expanded.gws_volume for g in db.grasps), reverse=True)
+    assert [g.expanded.gws_volume for g in top] == vols[:2]
+    assert metric_value(top[0], Metric.NC_VOLUME) == vols[0]
+    by_key = db.top_k(lambda g: g.id, 1)
+    assert by_key[0].id == max(g.id for g in db.grasps)
+    ranked = db.ranked()
+    assert db.header.ranking[0] is Metric.NC_EPSILON_L1
+    keys = [(g.expanded.ferrari_canny_l1, g.expanded.gws_volume) for g in ranked]
+    assert keys == sorted(keys, reverse=True)
+    with pytest.raises(ValueError):
+        db.top_k("no_such_metric", 1)
+
+
+def test_cache_builds_once_then_only_loads(tmp_path, monkeypatch):
+    monkeypatch.setenv("NCGRASP_CACHE_DIR", str(tmp_path))
+    a = grasp_cache.get_or_build("bottle", "random", n_grasps=2, seed=1)
+    files = list(tmp_path.glob("bottle-random-*.json"))
+    assert len(files) == 1 and len(a) == 2
+
+    def no_planning(*args, **kwargs):
+        raise AssertionError("a cached database must not be re-planned")
+
+    monkeypatch.setattr(grasp_cache, "build", no_planning)
+    b = grasp_cache.get_or_build("bottle", "random", n_grasps=2, seed=1)
+    assert b.to_json()["grasps"] == a.to_json()["grasps"]
+    with pytest.raises(AssertionError):  # another seed is another key
+        grasp_cache.get_or_build("bottle", "random", n_grasps=2, seed=2)
+
+
+_BUILD = ("import sys; from planning import grasp_cache; "
+          "db = grasp_cache.get_or_build('bottle', 'random', n_grasps=2, seed=4, cache_dir=sys.argv[1]); "
+          "print(len(db))")
+
+
+def test_two_processes_building_at_once(tmp_path):
+    procs = [subprocess.Popen([sys.executable, "-c", _BUILD, str(tmp_path)], stdout=subprocess.PIPE, text=True)
+             for _ in range(2)]
+    outs = [p.communicate(timeout=300)[0].strip() for p in procs]
+    assert [p.returncode for p in procs] == [0, 0] and outs == ["2", "2"]
+    files = list(tmp_path.glob("*.json"))
+    assert len(files) == 1 and not list(tmp_path.glob(".*"))
+    assert len(GraspDatabase.load(files[0])) == 2
