@@ -1,0 +1,115 @@
+"""``ncgrasp show-grasp --db FILE --rank R --out FILE.html``: one grasp in Meshcat.
+
+Shows the object (its mesh, from the shipped object of the database's name or
+``--mesh``), the Dora Hand at the grasp (palm at ``X_OH``, joints at
+``q_hand``, from the same SDF the station loads), the contacts, each
+contact's standard friction pyramid (grey) and expanded NC pyramid (red),
+drawn outside the object around the outward normal.  ``--rank R`` is the
+R-th best grasp (0 = best) by the planner's own ranking.  Writes a standalone
+HTML (Meshcat's static export; Meshcat listens on localhost only).
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from experiments.errors import UsageError
+
+#: length of a drawn cone edge (m)
+CONE_LENGTH = 0.03
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--db", required=True, help="grasp database (.json)")
+    parser.add_argument("--rank", type=int, default=0, help="rank by the planner's ranking (0 = best)")
+    parser.add_argument("--mesh", default=None, help="mesh file (default: the shipped object of the database)")
+    parser.add_argument("--out", required=True, help="output HTML file")
+
+
+def _cone_segments(p, n, kappa, mu, k, expanded):
+    from planning import friction
+
+    t, u, w = friction.contact_frame(n)
+    z = friction.zeta(kappa, k) if expanded else np.zeros(len(kappa))
+    f = friction.edge_directions(t, u, w, mu, z)
+    d = -f / np.linalg.norm(f, axis=1, keepdims=True)  # mirrored out of the object, around +n
+    ends = p + CONE_LENGTH * d
+    rim_a, rim_b = ends, np.roll(ends, -1, axis=0)
+    start = np.vstack([np.repeat(p[None], len(d), 0), rim_a])
+    end = np.vstack([ends, rim_b])
+    return start.T.copy(order="F"), end.T.copy(order="F")
+
+
+def render_html(db, grasp, mesh) -> str:
+    """Standalone Meshcat HTML of one grasp of a database."""
+    from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, Rgba, Sphere
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.parsing import Parser
+    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+    from pydrake.systems.framework import DiagramBuilder
+
+    import models
+
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
+    parser = Parser(plant)
+    models.register_package(parser)
+    parser.AddModels(str(models.hand_sdf_path()))
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("palm"), RigidTransform(grasp.X_OH))
+    plant.Finalize()
+    meshcat = Meshcat(MeshcatParams(host="localhost"))
+    MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat)
+    diagram = builder.Build()
+    ctx = diagram.CreateDefaultContext()
+    pctx = plant.GetMyContextFromRoot(ctx)
+    for name, q in zip(db.header.joint_names, grasp.q_hand):
+        plant.GetJointByName(name).set_angle(pctx, float(q))
+    meshcat.SetTriangleMesh("object", np.asarray(mesh.vertices, float).T.copy(order="F"),
+                            np.asarray(mesh.faces, np.int32).T.copy(order="F"), Rgba(0.9, 0.8, 0.3, 0.8))
+    mp = db.header.metric_params
+    for i, (c, kap) in enumerate(zip(grasp.contacts, grasp.kappa)):
+        meshcat.SetObject(f"contacts/{i}", Sphere(0.003), Rgba(0.1, 0.2, 0.9, 1))
+        meshcat.SetTransform(f"contacts/{i}", RigidTransform(c.p_OC))
+        s, e = _cone_segments(c.p_OC, c.n_O, kap, mp["mu"], mp["k"], expanded=False)
+        meshcat.SetLineSegments(f"cones/standard/{i}", s, e, 2.0, Rgba(0.3, 0.3, 0.3, 1))
+        s, e = _cone_segments(c.p_OC, c.n_O, kap, mp["mu"], mp["k"], expanded=True)
+        meshcat.SetLineSegments(f"cones/expanded/{i}", s, e, 2.0, Rgba(0.9, 0.1, 0.1, 1))
+    diagram.ForcedPublish(ctx)
+    return meshcat.StaticHtml()
+
+
+def run(args: argparse.Namespace) -> int:
+    from planning.grasp_cache import resolve_object
+    from planning.grasp_db import DatabaseError, GraspDatabase
+    from planning.mesh_checks import MeshError
+
+    try:
+        db = GraspDatabase.load(args.db)
+    except DatabaseError as exc:
+        raise UsageError(str(exc)) from None
+    if len(db) == 0:
+        raise UsageError(f"{args.db}: the database holds no grasps ({db.header.status})")
+    if not 0 <= args.rank < len(db):
+        raise UsageError(f"--rank must lie in 0..{len(db) - 1}, got {args.rank}")
+    try:
+        obj = resolve_object(args.mesh or db.header.object)
+    except MeshError as exc:
+        raise UsageError(f"{exc} (give the mesh with --mesh)") from None
+    from planning.mesh_checks import mesh_sha256
+
+    if mesh_sha256(obj.mesh) != db.header.mesh_sha256:
+        raise UsageError(f"{args.db}: built for a different mesh than {obj.mesh_path}")
+    grasp = db.ranked()[args.rank]
+    html = render_html(db, grasp, obj.mesh)
+    out = Path(args.out)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = out.with_name(f".{out.name}.tmp")
+        tmp.write_text(html, encoding="utf-8")
+        tmp.replace(out)
+    except OSError as exc:
+        raise UsageError(f"cannot write {out}: {exc}") from None
+    print(f"grasp {grasp.id} (rank {args.rank}) of {args.db} -> {out}")
+    return 0
