@@ -23,7 +23,7 @@ subspace ``L_i = A_i R^d`` (dimension d = 2 or 3).
   complete. The offsets equal qhull's to round-off (tests and the benchmark
   check this against the full Minkowski-sum hull).
 
-Only numpy and scipy are imported.
+Only numpy and scipy (``scipy.spatial``, on first use) are imported.
 """
 from __future__ import annotations
 
@@ -31,7 +31,6 @@ import itertools
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import ConvexHull, QhullError
 
 #: relative tolerance (times the largest wrench norm) for "origin strictly inside"
 #: and for rank decisions
@@ -91,6 +90,8 @@ def hull_offsets(points: np.ndarray) -> tuple[np.ndarray, float] | None:
 
     Returns None if the hull is of lower dimension or qhull fails.
     """
+    from scipy.spatial import ConvexHull, QhullError  # imported on first use: fast package import
+
     tol = REL_TOL * _scale(points)
     if affine_rank(points, tol) < points.shape[1]:
         return None
@@ -135,6 +136,28 @@ class _Faces:
     by_dim: dict[int, list[tuple[int, ...]]]
 
 
+def _convex_polygon_ccw(b: np.ndarray) -> list[int]:
+    """Indices of the strictly convex hull vertices of 2D points, counterclockwise (monotone chain)."""
+    order = sorted(range(b.shape[0]), key=lambda i: (b[i, 0], b[i, 1]))
+    scale = float(np.max(np.abs(b))) or 1.0
+    eps = 1e-12 * scale * scale
+
+    def cross(o, a, c):
+        return (b[a, 0] - b[o, 0]) * (b[c, 1] - b[o, 1]) - (b[a, 1] - b[o, 1]) * (b[c, 0] - b[o, 0])
+
+    lower: list[int] = []
+    for i in order:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], i) <= eps:
+            lower.pop()
+        lower.append(i)
+    upper: list[int] = []
+    for i in reversed(order):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], i) <= eps:
+            upper.pop()
+        upper.append(i)
+    return lower[:-1] + upper[:-1]
+
+
 def _base_faces(radii: np.ndarray, angles: np.ndarray, planar: bool) -> list[tuple[int, tuple[int, ...]]]:
     """Faces (dim, vertex ids 1..m) of the base polygon conv{b_j}, b_j = r_j (cos a_j, sin a_j).
 
@@ -159,8 +182,7 @@ def _base_faces(radii: np.ndarray, angles: np.ndarray, planar: bool) -> list[tup
         x = spread @ axis
         lo, hi = int(np.argmin(x)), int(np.argmax(x))
         return [(0, (int(ids[lo]),)), (0, (int(ids[hi]),)), (1, (int(ids[lo]), int(ids[hi])))]
-    hull = ConvexHull(b)
-    verts = [int(v) for v in hull.vertices]  # counterclockwise
+    verts = _convex_polygon_ccw(b)
     faces: list[tuple[int, tuple[int, ...]]] = [(0, (v + 1,)) for v in verts]
     k = len(verts)
     faces += [(1, (verts[i] + 1, verts[(i + 1) % k] + 1)) for i in range(k)]
@@ -176,14 +198,6 @@ def pyramid_faces(radii: np.ndarray, angles: np.ndarray, planar: bool) -> _Faces
         by_dim.setdefault(dim, []).append(verts)
         by_dim.setdefault(dim + 1, []).append((0,) + verts)
     return _Faces(by_dim)
-
-
-def _face_basis(vertices: np.ndarray, face: tuple[int, ...], dim: int) -> np.ndarray:
-    """Orthonormal basis (D, dim) of the direction space of a face."""
-    pts = vertices[list(face)]
-    diff = (pts[1:] - pts[0]).T  # (D, k)
-    u, _, _ = np.linalg.svd(diff, full_matrices=False)
-    return u[:, :dim]
 
 
 # --------------------------------------------------------------------------
@@ -225,6 +239,61 @@ def _normals_of_spans(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return u[keep][:, :, -1], keep
 
 
+def _null_of_columns(M: np.ndarray) -> np.ndarray:
+    """Generalized cross product: (K, q) vectors orthogonal to the q-1 columns of M (K, q, q-1)."""
+    q = M.shape[1]
+    if q == 1:
+        return np.ones((M.shape[0], 1))
+    if q == 2:
+        return np.stack([M[:, 1, 0], -M[:, 0, 0]], axis=1)
+    if q == 3:
+        return np.cross(M[:, :, 0], M[:, :, 1])
+    rows = _MINOR_ROWS.get(q)
+    if rows is None:
+        rows = np.array([[j for j in range(q) if j != k] for k in range(q)])
+        _MINOR_ROWS[q] = rows
+    return np.linalg.det(M[:, rows, :]) * ((-1.0) ** np.arange(q))
+
+
+def _normals_hierarchical(lattices, active, pattern):
+    """Unit normals of the spans of all face combinations with total dimension D-1.
+
+    The orthogonal complement of the first faces' span is narrowed one face
+    at a time (small SVDs), and the last face leaves one direction, found by
+    a generalized cross product in the remaining (d_last + 1)-dimensional space.
+
+    Returns
+    -------
+    c : (K, D) unit normals; combos : (K, r) face indices per active contact;
+    n_bad : number of rank-deficient combinations.
+    """
+    i0 = active[0]
+    Q = lattices[i0].complements[pattern[i0]]  # (K, D, q)
+    combos = np.arange(Q.shape[0])[:, None]
+    n_bad = 0
+    if len(active) == 1:
+        return Q[:, :, 0], combos, 0
+    for a, i in enumerate(active[1:], start=1):
+        B = lattices[i].bases[pattern[i]]  # (nf, D, d)
+        K, nf, d = Q.shape[0], B.shape[0], B.shape[2]
+        q = Q.shape[2]
+        M = np.einsum("kDq,fDd->kfqd", Q, B).reshape(K * nf, q, d)
+        Q = np.repeat(Q, nf, axis=0)
+        combos = np.hstack([np.repeat(combos, nf, axis=0), np.tile(np.arange(nf), K)[:, None]])
+        if a == len(active) - 1:
+            y = _null_of_columns(M)
+            norm = np.linalg.norm(y, axis=1)
+            keep = norm > RANK_TOL
+            c = np.einsum("kDq,kq->kD", Q[keep], y[keep] / norm[keep, None])
+            return c, combos[keep], n_bad + int(np.count_nonzero(~keep))
+        u, sv, _ = np.linalg.svd(M, full_matrices=True)
+        keep = sv[:, d - 1] > RANK_TOL
+        n_bad += int(np.count_nonzero(~keep))
+        Q = np.einsum("kDq,kqr->kDr", Q[keep], u[keep][:, :, d:])
+        combos = combos[keep]
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
 def _enumerate(vertex_sets, lattices, pattern, tol):
     """Candidate facet offsets for one face-dimension pattern.
 
@@ -234,17 +303,21 @@ def _enumerate(vertex_sets, lattices, pattern, tol):
     n_rank_deficient : number of combinations whose span had the wrong rank.
     """
     active = [i for i, d in enumerate(pattern) if d > 0]
-    sizes = [lattices[i].first[pattern[i]].shape[0] for i in active]
-    grids = np.meshgrid(*[np.arange(n) for n in sizes], indexing="ij")
-    combos = np.stack([g.ravel() for g in grids], axis=1)
-    M = np.concatenate(
-        [lattices[i].bases[pattern[i]][combos[:, a]] for a, i in enumerate(active)], axis=2
-    )
-    c, keep = _normals_of_spans(M)
-    n_bad = int(np.count_nonzero(~keep))
+    D = vertex_sets[0].shape[1]
+    if sum(pattern) == D - 1:
+        c, combos, n_bad = _normals_hierarchical(lattices, active, pattern)
+    else:
+        sizes = [lattices[i].first[pattern[i]].shape[0] for i in active]
+        grids = np.meshgrid(*[np.arange(n) for n in sizes], indexing="ij")
+        combos = np.stack([g.ravel() for g in grids], axis=1)
+        M = np.concatenate(
+            [lattices[i].bases[pattern[i]][combos[:, a]] for a, i in enumerate(active)], axis=2
+        )
+        c, keep = _normals_of_spans(M)
+        n_bad = int(np.count_nonzero(~keep))
+        combos = combos[keep]
     if c.shape[0] == 0:
         return np.empty(0), n_bad
-    combos = combos[keep]
     rows = np.arange(c.shape[0])
     hi_sum = np.zeros(c.shape[0])
     lo_sum = np.zeros(c.shape[0])
@@ -268,19 +341,31 @@ def _enumerate(vertex_sets, lattices, pattern, tol):
 class _Lattice:
     """Per-dimension face data of one contact polytope: first vertex and direction basis."""
 
-    first: dict[int, np.ndarray]   # dim -> (n_faces,) int
-    bases: dict[int, np.ndarray]   # dim -> (n_faces, D, dim) float
+    first: dict[int, np.ndarray]        # dim -> (n_faces,) int
+    bases: dict[int, np.ndarray]        # dim -> (n_faces, D, dim) float, orthonormal
+    complements: dict[int, np.ndarray]  # dim -> (n_faces, D, D - dim) float, orthonormal
     max_dim: int
 
 
 def _lattice(vertices: np.ndarray, faces: _Faces) -> _Lattice:
-    first, bases = {}, {}
+    """Direction bases and their complements for every face, one batched QR per face dimension.
+
+    A face of dimension d is spanned by the differences of its first d + 1
+    vertices (the apex and/or strictly convex base-polygon vertices, so these
+    are affinely independent).
+    """
+    first, bases, comps = {}, {}, {}
+    D = vertices.shape[1]
     for dim, lst in faces.by_dim.items():
         if dim == 0:
             continue
-        first[dim] = np.array([f[0] for f in lst], dtype=int)
-        bases[dim] = np.stack([_face_basis(vertices, f, dim) for f in lst])
-    return _Lattice(first, bases, max(faces.by_dim))
+        idx = np.array([f[: dim + 1] for f in lst], dtype=int)  # (n, dim + 1)
+        diff = vertices[idx[:, 1:]] - vertices[idx[:, :1]]  # (n, dim, D)
+        q, _ = np.linalg.qr(np.swapaxes(diff, 1, 2), mode="complete")  # (n, D, D)
+        first[dim] = idx[:, 0]
+        bases[dim] = q[:, :, :dim]
+        comps[dim] = q[:, :, dim:D]
+    return _Lattice(first, bases, comps, max(faces.by_dim))
 
 
 def linf_offsets(vertex_sets: list[np.ndarray], faces: list[_Faces]) -> np.ndarray:
