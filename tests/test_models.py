@@ -407,3 +407,46 @@ def test_models_load_from_an_installed_package(tmp_path):
                     if p.is_file() and p.suffix in {".sdf", ".urdf", ".obj", ".xml", ".yaml", ".json"}}
     missing = [str(p) for p in source_files if not (installed_root / p).is_file()]
     assert not missing, missing
+
+
+# ---------------------------------------------------------------- reachability
+
+
+def test_robot_reaches_into_the_bin_and_over_the_tray_without_moving_the_base():
+    """Collision-free IK (base locked, lifter + arm free, hand straight, tool0 z down)."""
+    from pydrake.multibody.inverse_kinematics import InverseKinematics
+    from pydrake.solvers import Solve
+
+    builder, plant, _ = _plant_with(directives=[models.workcell_directives_path(),
+                                                models.robot_directives_path()])
+    plant.Finalize()
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    pc = plant.GetMyContextFromRoot(context)
+    W, tool = plant.world_frame(), plant.GetFrameByName("tool0")
+    ur5 = plant.GetModelInstanceByName("ur5")
+    free = {plant.GetJointByName("lifter_joint").position_start()}
+    free |= {plant.GetJointByName(n, ur5).position_start() for n in
+             ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
+              "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")}
+    pan = plant.GetJointByName("shoulder_pan_joint", ur5).position_start()
+    q_home = plant.GetPositions(pc)
+    p_arm = plant.CalcRelativeTransform(pc, W, plant.GetFrameByName("base_link", ur5)).translation()
+    p_bin = plant.CalcRelativeTransform(pc, W, plant.GetFrameByName("bin_origin")).translation()
+    p_tray = plant.CalcRelativeTransform(pc, W, plant.GetFrameByName("tray_origin")).translation()
+    targets = [p_bin + [0, 0, 0.25], p_tray + [0, 0, 0.25]]
+    targets += [p_bin + [sx * 0.10, sy * 0.06, 0.25] for sx in (-1, 1) for sy in (-1, 1)]
+    bearing = lambda p: math.atan2(p[1] - p_arm[1], p[0] - p_arm[0])  # noqa: E731
+    for target in targets:
+        ik = InverseKinematics(plant, pc)
+        q = ik.q()
+        for i in range(plant.num_positions()):
+            if i not in free:
+                ik.prog().AddBoundingBoxConstraint(q_home[i], q_home[i], q[i])
+        ik.AddPositionConstraint(tool, [0, 0, 0], W, target - 1e-3, target + 1e-3)
+        ik.AddAngleBetweenVectorsConstraint(tool, [0, 0, 1], W, [0, 0, -1], 0, 0.05)
+        ik.AddMinimumDistanceLowerBoundConstraint(0.003)
+        guess = q_home.copy()
+        guess[pan] += bearing(target) - bearing(p_bin)
+        ik.prog().SetInitialGuess(q, guess)
+        assert Solve(ik.prog()).is_success(), target
