@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["HandModel", "load_hand_model", "rotation_about", "transform_points"]
+__all__ = ["HandModel", "load_hand_model", "rotation_about", "rotation_about_axes", "transform_points"]
 
 #: target spacing of the sample points on each collision primitive (m)
 DEFAULT_POINT_SPACING_M = 0.005
@@ -45,6 +45,17 @@ def rotation_about(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
     K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
     s = np.sin(angles)[..., None, None]
     c = np.cos(angles)[..., None, None]
+    return np.eye(3) + s * K + (1.0 - c) * (K @ K)
+
+
+def rotation_about_axes(axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Rotation matrices about per-row unit axes: axes (n, 3), angles (n,) -> (n, 3, 3)."""
+    k = np.asarray(axes, dtype=float)
+    z = np.zeros(len(k))
+    K = np.stack([np.stack([z, -k[:, 2], k[:, 1]], 1), np.stack([k[:, 2], z, -k[:, 0]], 1),
+                  np.stack([-k[:, 1], k[:, 0], z], 1)], axis=1)
+    s = np.sin(angles)[:, None, None]
+    c = np.cos(angles)[:, None, None]
     return np.eye(3) + s * K + (1.0 - c) * (K @ K)
 
 

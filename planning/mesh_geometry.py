@@ -67,15 +67,13 @@ def _closest_on_triangles(p: np.ndarray, a: np.ndarray, b: np.ndarray, c: np.nda
 
 
 class _FaceIndex:
-    """KD-tree over face centroids that yields an exact candidate set per query."""
+    """Face centroids and bounding-sphere radii: a distance lower bound per face."""
 
     def __init__(self, mesh: trimesh.Trimesh):
         self.tri = np.asarray(mesh.triangles, dtype=float)
         self.normals = np.asarray(mesh.face_normals, dtype=float)
         self.centroids = self.tri.mean(axis=1)
-        self.radius = float(np.max(np.linalg.norm(self.tri - self.centroids[:, None, :], axis=2)))
-        self.ctree = cKDTree(self.centroids)
-        self.vtree = cKDTree(np.asarray(mesh.vertices, dtype=float))
+        self.face_radii = np.linalg.norm(self.tri - self.centroids[:, None, :], axis=2).max(axis=1)
 
 
 _FACE_INDEX: "weakref.WeakKeyDictionary[trimesh.Trimesh, tuple[str, _FaceIndex]]" = weakref.WeakKeyDictionary()
@@ -109,20 +107,51 @@ def closest_points(mesh: trimesh.Trimesh, points: np.ndarray):
     points = np.atleast_2d(np.asarray(points, dtype=float))
     idx = _face_index(mesh)
     n = len(points)
+    F = len(idx.tri)
+    k = min(F, 16)
     closest = np.empty((n, 3))
     dist = np.empty(n)
     face = np.empty(n, dtype=int)
-    dv, _ = idx.vtree.query(points)
-    for i in range(n):
-        # The closest point is no farther than the nearest vertex, so any face that
-        # can hold it has its centroid within dv + (max centroid-vertex distance).
-        cand = np.asarray(idx.ctree.query_ball_point(points[i], dv[i] + idx.radius + 1e-12), dtype=int)
-        t = idx.tri[cand]
-        q = np.broadcast_to(points[i], (len(cand), 3))
-        c = _closest_on_triangles(q, t[:, 0], t[:, 1], t[:, 2])
-        d = np.linalg.norm(c - q, axis=1)
-        k = int(np.argmin(d))
-        closest[i], dist[i], face[i] = c[k], d[k], cand[k]
+    for s in range(0, n, 256):
+        p = points[s:s + 256]
+        # lower bound of the distance to each face from its bounding sphere
+        lb = np.linalg.norm(p[:, None, :] - idx.centroids[None], axis=2) - idx.face_radii[None]
+        if k < F:
+            cand = np.argpartition(lb, k, axis=1)
+            nxt = np.take_along_axis(lb, cand[:, k:], axis=1).min(axis=1)  # best bound left out
+            cand = cand[:, :k]
+        else:
+            cand = np.broadcast_to(np.arange(F), (len(p), F))
+            nxt = np.full(len(p), np.inf)
+        t = idx.tri[cand.ravel()]
+        q = np.repeat(p, cand.shape[1], axis=0)
+        c = _closest_on_triangles(q, t[:, 0], t[:, 1], t[:, 2]).reshape(len(p), -1, 3)
+        d = np.linalg.norm(c - p[:, None, :], axis=2)
+        best = d.argmin(axis=1)
+        rows = np.arange(len(p))
+        closest[s:s + len(p)] = c[rows, best]
+        dist[s:s + len(p)] = d[rows, best]
+        face[s:s + len(p)] = cand[rows, best]
+        # exact unless a face left out could be nearer (its bound is below the distance found):
+        # evaluate every such (point, face) pair in one flat batch
+        dbest = d[rows, best]
+        unsure = np.flatnonzero(nxt < dbest)
+        if len(unsure):
+            ii, ff = np.nonzero(lb[unsure] < dbest[unsure, None])
+            ii = unsure[ii]
+            tf = idx.tri[ff]
+            qf = p[ii]
+            cf = _closest_on_triangles(qf, tf[:, 0], tf[:, 1], tf[:, 2])
+            df = np.linalg.norm(cf - qf, axis=1)
+            order = np.lexsort((df, ii))          # by point, then distance
+            first = np.ones(len(order), dtype=bool)
+            first[1:] = ii[order][1:] != ii[order][:-1]
+            sel = order[first]
+            better = df[sel] < dbest[ii[sel]]
+            sel = sel[better]
+            closest[s + ii[sel]] = cf[sel]
+            dist[s + ii[sel]] = df[sel]
+            face[s + ii[sel]] = ff[sel]
     return closest, dist, face, idx.normals[face]
 
 

@@ -29,7 +29,7 @@ import numpy as np
 
 from planning import curvature
 from planning.closing import HandContact
-from planning.hand import rotation_about
+from planning.hand import rotation_about_axes
 from planning.sampler import CandidateBatch, GraspSampler, PlannerParams
 
 __all__ = ["NCParams", "NCPlanner", "plan"]
@@ -134,7 +134,7 @@ class NCPlanner(GraspSampler):
         z = -n_O
         y0 = d - np.einsum("bi,bi->b", d, z)[:, None] * z
         y0 /= np.linalg.norm(y0, axis=1, keepdims=True)
-        R_roll = np.stack([rotation_about(z[b], roll[b]) for b in range(n)])
+        R_roll = rotation_about_axes(z, roll)
         X_OT = np.zeros((n, 4, 4))
         X_OT[:, :3, :3] = _frame_from_zy(z, np.einsum("bij,bj->bi", R_roll, y0))
         X_OT[:, :3, 3] = p_OE

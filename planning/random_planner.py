@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planning.hand import rotation_about
+from planning.hand import rotation_about_axes
 from planning.sampler import CandidateBatch, GraspSampler, PlannerParams
 
 __all__ = ["RandomParams", "RandomPlanner", "plan"]
@@ -74,7 +74,7 @@ class RandomPlanner(GraspSampler):
         a = np.where(np.abs(d[:, :1]) < 0.9, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))
         x0 = a - np.einsum("bi,bi->b", a, d)[:, None] * d
         x0 /= np.linalg.norm(x0, axis=1, keepdims=True)
-        x = np.stack([rotation_about(d[b], roll[b]) @ x0[b] for b in range(n)])
+        x = np.einsum("bij,bj->bi", rotation_about_axes(d, roll), x0)
         y = np.cross(d, x)
         X_OT = np.zeros((n, 4, 4))
         X_OT[:, :3, 0], X_OT[:, :3, 1], X_OT[:, :3, 2], X_OT[:, :3, 3] = x, y, d, p_OT

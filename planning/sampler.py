@@ -40,7 +40,8 @@ class PlannerParams:
 
     Attributes
     ----------
-    batch_size : int — candidates proposed and closed per batch
+    batch_size : int — largest number of candidates proposed and closed per batch
+        (later batches shrink to what the acceptance rate so far needs)
     time_budget_s : float — stop after this wall time (s)
     max_candidates : int — stop after this many candidates
     kappa_h : float — the metric's step h (m), for κ at the contacts
@@ -256,7 +257,14 @@ class GraspSampler(abc.ABC):
                 result.status = PlanStatus.CANDIDATE_LIMIT
                 break
             tg = time.perf_counter()
-            batch = self.propose(rng, p.batch_size)
+            # batch size: full at first, then about what the acceptance rate so far needs
+            n_valid = len(result.grasps) + result.n_kappa_failed
+            if result.n_candidates == 0:
+                n_b = p.batch_size
+            else:
+                rate = max(n_valid / result.n_candidates, 1.0 / p.batch_size)
+                n_b = int(np.clip(np.ceil(1.3 * (n_grasps - len(result.grasps)) / rate), 8, p.batch_size))
+            batch = self.propose(rng, n_b)
             n_b = len(batch.X_OH)
             keep = np.ones(n_b, dtype=bool) if batch.rejected is None else ~np.asarray(batch.rejected)
             kept = np.flatnonzero(keep)
