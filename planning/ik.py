@@ -16,10 +16,8 @@ checked.
 Each solve tries the current configuration as the first initial guess and
 then ``num_seeds`` random guesses inside the joint limits (seeded
 ``numpy.random.Generator``), with a quadratic cost pulling the solution to
-the current configuration (so the first guess yields the locally nearest
-solution); the first verified solution in that order is returned. For speed,
-each guess is first solved without the distance constraint; only if that
-solution collides is it repaired by a solve with the constraint.
+the current configuration; among the feasible solutions the one nearest the
+current configuration is returned.
 """
 from __future__ import annotations
 
@@ -194,24 +192,6 @@ class ArmIk:
                 return IkResult(IkStatus.OUT_OF_REACH, None)
         cfg = self._config
         q_full = self._plant.GetPositions(plant_context)
-        guesses = [q_current] + [rng.uniform(self._lower, self._upper) for _ in range(cfg.num_seeds)]
-        best: Optional[IkResult] = None
-        for guess in guesses:
-            res = self._solve_once(plant_context, q_full, X_WE, q_current, guess, collision=False)
-            if res is not None and collision:
-                if self.min_distance(plant_context, res.q_active) < cfg.min_distance - 1e-6:
-                    # the unconstrained solution collides: repair it with the distance constraint
-                    res = self._solve_once(plant_context, q_full, X_WE, q_current, res.q_active, collision=True)
-            if res is not None:
-                best = res
-                break
-        self._plant.SetPositions(plant_context, q_full)
-        return best if best is not None else IkResult(IkStatus.NO_SOLUTION, None)
-
-    def _solve_once(self, plant_context, q_full, X_WE, q_current, guess, collision: bool) -> Optional[IkResult]:
-        """One SNOPT solve from ``guess``; the verified result or None."""
-        cfg = self._config
-        self._plant.SetPositions(plant_context, q_full)
         ik = InverseKinematics(self._plant, plant_context, with_joint_limits=True)
         q = ik.q()
         p = X_WE.translation()
@@ -230,22 +210,30 @@ class ArmIk:
         W = np.zeros((len(q_full), len(q_full)))
         W[self._idx, self._idx] = 1.0
         prog.AddQuadraticErrorCost(W, q_target, q)
-        q0 = q_full.copy()
-        q0[self._idx] = guess
-        result = self._solver.Solve(prog, q0, None) if self._solver else Solve(prog, q0)
-        if not result.is_success():
-            return None
-        q_sol = result.GetSolution(q)[self._idx]
-        if np.any(q_sol < self._lower - 1e-6) or np.any(q_sol > self._upper + 1e-6):
-            return None
-        X = self.fk(plant_context, q_sol)
-        pos_err = float(np.linalg.norm(X.translation() - p))
-        ang_err = float(X.rotation().inverse().multiply(X_WE.rotation()).ToAngleAxis().angle())
-        if pos_err > math.sqrt(3) * cfg.position_tolerance + 1e-6 or ang_err > cfg.orientation_tolerance + 1e-6:
-            return None
-        if collision and self.min_distance(plant_context, q_sol) < cfg.min_distance - 1e-4:
-            return None
-        return IkResult(IkStatus.SOLVED, q_sol, pos_err, ang_err)
+        guesses = [q_current] + [rng.uniform(self._lower, self._upper) for _ in range(cfg.num_seeds)]
+        best: Optional[IkResult] = None
+        best_cost = math.inf
+        for i, guess in enumerate(guesses):
+            q0 = q_full.copy()
+            q0[self._idx] = guess
+            result = self._solver.Solve(prog, q0, None) if self._solver else Solve(prog, q0)
+            if not result.is_success():
+                continue
+            q_sol = result.GetSolution(q)[self._idx]
+            if np.any(q_sol < self._lower - 1e-6) or np.any(q_sol > self._upper + 1e-6):
+                continue
+            X = self.fk(plant_context, q_sol)
+            pos_err = float(np.linalg.norm(X.translation() - p))
+            ang_err = float(X.rotation().inverse().multiply(X_WE.rotation()).ToAngleAxis().angle())
+            if pos_err > math.sqrt(3) * cfg.position_tolerance + 1e-6 or ang_err > cfg.orientation_tolerance + 1e-6:
+                continue
+            cost = float(np.linalg.norm(q_sol - q_current))
+            if cost < best_cost:
+                best, best_cost = IkResult(IkStatus.SOLVED, q_sol, pos_err, ang_err), cost
+            if i == 0:
+                break  # the current configuration's own basin: nearest by construction
+        self._plant.SetPositions(plant_context, q_full)
+        return best if best is not None else IkResult(IkStatus.NO_SOLUTION, None)
 
 
 def _joint_index(i: int):

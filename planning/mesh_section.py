@@ -127,35 +127,19 @@ class _Plane:
         return pts
 
 
-def _candidates(topo: _Topology, p: np.ndarray) -> np.ndarray:
-    """Faces nearest to p by centroid (where the section through p must start)."""
+def _start(topo: _Topology, plane: _Plane, p: np.ndarray) -> tuple[int, list[int]] | None:
     k = min(_N_CANDIDATES, topo.faces.shape[0])
     dist = np.linalg.norm(topo.centroids - p, axis=1)
-    return np.argpartition(dist, k - 1)[:k] if k < dist.shape[0] else np.arange(dist.shape[0])
-
-
-def _start(topo: _Topology, plane: _Plane, p: np.ndarray, cand: np.ndarray) -> tuple[int, list[int]] | None:
-    """The candidate face crossed by the plane whose section segment passes closest to p."""
-    fe = topo.face_edges[cand]  # (k, 3)
-    cr = plane.crossing[fe]
-    ok = cr.sum(axis=1) == 2
-    if not np.any(ok):
-        return None
-    fe, cand, cr = fe[ok], cand[ok], cr[ok]
-    # the two crossing edges of each face, in face-edge order
-    order = np.argsort(~cr, axis=1, kind="stable")[:, :2]
-    e2 = np.take_along_axis(fe, order, axis=1)  # (k', 2)
-    ends = topo.edges[e2]  # (k', 2, 2) vertex ids
-    da, db = plane.d[ends[..., 0]], plane.d[ends[..., 1]]
-    t = da / (da - db)
-    va, vb = topo.vertices[ends[..., 0]], topo.vertices[ends[..., 1]]
-    x = va + t[..., None] * (vb - va)  # (k', 2, 3)
-    ab = x[:, 1] - x[:, 0]
-    L2 = np.einsum("ij,ij->i", ab, ab)
-    s = np.where(L2 > 0, np.einsum("ij,ij->i", p - x[:, 0], ab) / np.where(L2 > 0, L2, 1.0), 0.0)
-    foot = x[:, 0] + np.clip(s, 0.0, 1.0)[:, None] * ab
-    best = int(np.argmin(np.linalg.norm(foot - p, axis=1)))
-    return int(cand[best]), [int(e2[best, 0]), int(e2[best, 1])]
+    cand = np.argpartition(dist, k - 1)[:k] if k < dist.shape[0] else np.arange(dist.shape[0])
+    best = None
+    for f in cand[np.argsort(dist[cand])]:
+        ce = plane.crossing_edges(int(f))
+        if len(ce) != 2:
+            continue
+        dd, _ = _segment_foot(plane.point_on(ce[0]), plane.point_on(ce[1]), p)
+        if best is None or dd < best[0]:
+            best = (dd, int(f), ce)
+    return None if best is None else (best[1], best[2])
 
 
 def _interp(sig: np.ndarray, xy: np.ndarray, at: float) -> np.ndarray:
@@ -169,7 +153,7 @@ def _slope(sig: np.ndarray, xy: np.ndarray, at: float, W: float) -> float:
     return float(np.tan(np.clip(ang, -MAX_CHORD_ANGLE, MAX_CHORD_ANGLE)))
 
 
-def section_polyline(mesh, point, normal, direction, reach: float, candidates=None):
+def section_polyline(mesh, point, normal, direction, reach: float):
     """Section polyline through ``point`` in (s, z) coordinates, oriented so s increases at p.
 
     Returns
@@ -183,8 +167,7 @@ def section_polyline(mesh, point, normal, direction, reach: float, candidates=No
     n = np.asarray(normal, dtype=float)
     v = np.asarray(direction, dtype=float)
     plane = _Plane(topo, p, np.cross(n, v) / np.linalg.norm(np.cross(n, v)))
-    cand = _candidates(topo, p) if candidates is None else candidates
-    st = _start(topo, plane, p, cand)
+    st = _start(topo, plane, p)
     if st is None:
         return None
     face, (ea, eb) = st
@@ -226,13 +209,12 @@ def section_kappa(mesh, point, normal, directions, h: float, window: float | Non
         W_fixed = float(window)
         if not np.isfinite(W_fixed) or W_fixed <= 0:
             raise ValueError(f"window must be > 0, got {window}")
-    cand = _candidates(topology(mesh), p)
     out = np.empty(V.shape[0])
     for j, v in enumerate(V):
         W = W_fixed if window is not None else h / 2.0
         reach = 2.0 * h + 2.0 * W
         while True:
-            res = section_polyline(mesh, p, n, v, reach, cand)
+            res = section_polyline(mesh, p, n, v, reach)
             if res is None:
                 raise ValueError("the section plane does not cut the mesh near the point (is the point on the mesh?)")
             sz, sig = res
