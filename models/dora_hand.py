@@ -34,7 +34,9 @@ Actuation: each joint's effort limit makes Drake's SDF parser add one
 actuator with that limit. Values model a small geared servo (e.g. a
 Dynamixel-class XM430: ~1-4 N m stall torque, 1:200-ish gearbox): effort
 1.2 N m, no-load speed ~6 rad/s, rotor inertia 1.5e-7 kg m^2 with gear ratio
-150 (reflected inertia 3.4e-3 kg m^2), viscous joint damping 0.05 N m s/rad.
+150 (reflected inertia 3.4e-3 kg m^2), viscous joint damping 0.2 N m s/rad
+(so the no-load speed at full effort, effort / damping = 6 rad/s, equals the
+velocity limit).
 
 Run ``python -m models.dora_hand`` to regenerate ``models/hand/dora_hand.sdf``.
 """
@@ -115,7 +117,7 @@ class HandParams:
     open_proximal: float = -0.5
     effort: float = 1.2
     velocity: float = 6.0
-    damping: float = 0.05
+    damping: float = 0.2
     rotor_inertia: float = 1.5e-7
     gear_ratio: float = 150.0
     mu_static: float = 1.0

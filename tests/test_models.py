@@ -450,3 +450,35 @@ def test_robot_reaches_into_the_bin_and_over_the_tray_without_moving_the_base():
         guess[pan] += bearing(target) - bearing(p_bin)
         ik.prog().SetInitialGuess(q, guess)
         assert Solve(ik.prog()).is_success(), target
+
+
+def test_hand_closes_under_sap_at_full_effort_within_its_velocity_limit():
+    """Actuators, damping and reflected inertia give a stable, servo-like closing."""
+    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    params = dora_hand.HandParams()
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=0.002, discrete_contact_approximation="sap"),
+                                 builder)
+    parser = Parser(plant)
+    models.register_package(parser)
+    parser.AddModels(str(models.hand_sdf_path()))
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("palm"))
+    plant.Finalize()
+    torque = builder.AddSystem(ConstantVectorSource(np.full(plant.num_actuators(), params.effort)))
+    builder.Connect(torque.get_output_port(), plant.get_actuation_input_port())
+    simulator = Simulator(builder.Build())
+    pc = plant.GetMyContextFromRoot(simulator.get_mutable_context())
+    for name, angle in dora_hand.open_configuration().items():
+        plant.GetJointByName(name).set_angle(pc, angle)
+    top_speed = 0.0
+    for t in np.arange(0.01, 0.5 + 1e-9, 0.01):
+        simulator.AdvanceTo(t)
+        top_speed = max(top_speed, np.abs(plant.GetVelocities(pc)).max())
+    assert np.all(np.isfinite(plant.GetPositions(pc)))
+    closed = dora_hand.closed_configuration()
+    q = {n: plant.GetJointByName(n).get_angle(pc) for n in dora_hand.joint_names()}
+    assert all(abs(q[n] - closed[n]) < 0.02 for n in q), q  # at the limits
+    assert top_speed < 1.1 * params.velocity
