@@ -1,0 +1,153 @@
+"""``ncgrasp fig10 --grasps N --out DIR``: the paper's Fig. 10.
+
+Both planners produce the same number N of valid grasps per object (seed S,
+identical hand, closing, metric parameters and contact thresholds); every
+grasp is scored with the standard and the NC (expanded-cone) metric.  Writes
+
+* ``fig10.png`` — box plots per object and planner of Ferrari–Canny L1 ε and
+  V_GWS, under the standard and the NC metric (a 2 × 2 grid);
+* ``fig10.md`` / ``fig10.json`` — mean, median and the fraction in force
+  closure per object, planner and metric.
+
+On box and cylinder the NC planner has no concave region: the table says so
+and only the random planner's distribution is shown.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from experiments.errors import UsageError
+
+DEFAULT_OBJECTS = ["duck", "bottle", "doralogo", "box", "cylinder"]
+#: (column key, title) of the four panels: measure x metric
+PANELS = [("standard", "ferrari_canny_l1", "Ferrari–Canny ε (L1), standard cone"),
+          ("expanded", "ferrari_canny_l1", "Ferrari–Canny ε (L1), NC (expanded) cone"),
+          ("standard", "gws_volume", "V_GWS, standard cone"),
+          ("expanded", "gws_volume", "V_GWS, NC (expanded) cone")]
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--grasps", type=int, default=100, help="valid grasps per planner and object (default 100)")
+    parser.add_argument("--seed", type=int, default=0, help="seed (default 0)")
+    parser.add_argument("--objects", nargs="+", default=DEFAULT_OBJECTS)
+    parser.add_argument("--out", required=True, help="output directory")
+
+
+def collect(objects, n_grasps: int, seed: int) -> dict:
+    """{object: {planner: {"status", "message", "grasps": [{standard: {...}, expanded: {...}}]}}}."""
+    from planning.grasp_cache import make_planner, resolve_object
+
+    data = {}
+    for name in objects:
+        obj = resolve_object(name)
+        data[name] = {}
+        for planner in ("nc", "random"):
+            res = make_planner(planner, obj).plan(n_grasps, seed)
+            data[name][planner] = {"status": res.status.value, "message": res.message,
+                                   "n_candidates": res.n_candidates,
+                                   "grasps": [g.quality.to_dict() for g in res.grasps]}
+    return data
+
+
+def _values(entry, space, measure):
+    return np.array([g[space][measure] for g in entry["grasps"]], dtype=float)
+
+
+def summary_rows(data: dict) -> list:
+    rows = []
+    for name, per in data.items():
+        for planner, entry in per.items():
+            row = {"object": name, "planner": planner, "status": entry["status"], "n": len(entry["grasps"])}
+            for space in ("standard", "expanded"):
+                fc = np.array([g[space]["force_closure"] for g in entry["grasps"]], dtype=bool)
+                row[f"{space}.fc_fraction"] = float(fc.mean()) if len(fc) else float("nan")
+                for measure in ("ferrari_canny_l1", "gws_volume"):
+                    v = _values(entry, space, measure)
+                    row[f"{space}.{measure}.mean"] = float(v.mean()) if len(v) else float("nan")
+                    row[f"{space}.{measure}.median"] = float(np.median(v)) if len(v) else float("nan")
+            rows.append(row)
+    return rows
+
+
+def markdown(rows: list, n_grasps: int, seed: int) -> str:
+    lines = [f"N = {n_grasps} valid grasps per planner and object (seed {seed}); "
+             "ε = Ferrari–Canny L1, V = V_GWS; std = standard cone, NC = expanded cone; "
+             "FC = fraction in force closure.", "",
+             "| object | planner | n | ε std mean | ε std median | ε NC mean | ε NC median | "
+             "V std mean | V NC mean | FC std | FC NC |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        if r["n"] == 0:
+            lines.append(f"| {r['object']} | {r['planner']} | 0 | " + " | ".join([f"n/a ({r['status']})"] + ["—"] * 8)
+                         + " |")
+            continue
+        lines.append(
+            f"| {r['object']} | {r['planner']} | {r['n']} | {r['standard.ferrari_canny_l1.mean']:.4f} | "
+            f"{r['standard.ferrari_canny_l1.median']:.4f} | {r['expanded.ferrari_canny_l1.mean']:.4f} | "
+            f"{r['expanded.ferrari_canny_l1.median']:.4f} | {r['standard.gws_volume.mean']:.3g} | "
+            f"{r['expanded.gws_volume.mean']:.3g} | {r['standard.fc_fraction']:.2f} | {r['expanded.fc_fraction']:.2f} |")
+    return "\n".join(lines) + "\n"
+
+
+def plot(data: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(data)
+    fig, axes = plt.subplots(2, 2, figsize=(12, 8))
+    colors = {"nc": "tab:red", "random": "tab:blue"}
+    for ax, (space, measure, title) in zip(axes.ravel(), PANELS):
+        pos, vals, cols = [], [], []
+        for i, name in enumerate(names):
+            for j, planner in enumerate(("nc", "random")):
+                v = _values(data[name][planner], space, measure)
+                if len(v):
+                    pos.append(3 * i + j)
+                    vals.append(v)
+                    cols.append(colors[planner])
+        bp = ax.boxplot(vals, positions=pos, widths=0.8, patch_artist=True, showmeans=True)
+        for patch, c in zip(bp["boxes"], cols):
+            patch.set_facecolor(c)
+            patch.set_alpha(0.5)
+        ax.set_xticks([3 * i + 0.5 for i in range(len(names))])
+        ax.set_xticklabels(names)
+        ax.set_title(title, fontsize=10)
+        if measure == "gws_volume":
+            ax.set_yscale("symlog", linthresh=1e-9)
+        ax.grid(axis="y", alpha=0.3)
+    handles = [plt.Rectangle((0, 0), 1, 1, color=colors[p], alpha=0.5) for p in ("nc", "random")]
+    fig.legend(handles, ["NC planner", "random planner"], loc="upper right")
+    fig.suptitle("Grasp quality with the same number of grasps per planner (NC has no grasps on box/cylinder)")
+    fig.tight_layout(rect=(0, 0, 0.92, 0.96))
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def run(args: argparse.Namespace) -> int:
+    import models.objects as mo
+
+    if args.grasps < 1:
+        raise UsageError("--grasps must be >= 1")
+    bad = [o for o in args.objects if o not in mo.names()]
+    if bad:
+        raise UsageError(f"unknown object(s) {', '.join(bad)} (choose from {', '.join(mo.names())})")
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"cannot create {out}: {exc}") from None
+    data = collect(args.objects, args.grasps, args.seed)
+    rows = summary_rows(data)
+    md = markdown(rows, args.grasps, args.seed)
+    (out / "fig10.md").write_text(md)
+    (out / "fig10.json").write_text(json.dumps({"grasps": args.grasps, "seed": args.seed, "summary": rows,
+                                                "data": data}, indent=1))
+    plot(data, out / "fig10.png")
+    print(md)
+    print(f"wrote {out / 'fig10.png'}, {out / 'fig10.md'}, {out / 'fig10.json'}")
+    return 0
