@@ -28,8 +28,10 @@ def test_bad_mesh_exits_2_with_one_line(tmp_path):
     assert not (tmp_path / "x.json").exists()
 
 
-@pytest.mark.parametrize("content, why", [(None, "no such mesh file"), ("garbage", "cannot read mesh"),
-                                          ("nan", "NaN")])
+# trimesh's OBJ reader drops the faces of a NaN vertex, leaving a degenerate mesh
+@pytest.mark.parametrize("content, why", [(None, ("no such mesh file",)),
+                                          ("garbage", ("cannot read mesh", "empty")),
+                                          ("nan", ("NaN", "degenerate"))])
 def test_other_bad_meshes_exit_2(tmp_path, capsys, content, why):
     path = tmp_path / "m.obj"
     if content == "garbage":
@@ -39,7 +41,7 @@ def test_other_bad_meshes_exit_2(tmp_path, capsys, content, why):
     rc = main(["plan", "--object", str(path), "--planner", "random", "--out", str(tmp_path / "x.json")])
     err = capsys.readouterr().err
     assert rc == 2 and err.count("\n") == 1 and err.startswith("ncgrasp plan: error:")
-    assert why in err or "degenerate" in err or "watertight" in err or "empty" in err
+    assert any(w in err for w in why), err
 
 
 def test_unknown_name_and_bad_counts_exit_2(tmp_path, capsys):
