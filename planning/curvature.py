@@ -182,8 +182,8 @@ def mesh_kappa(mesh, point, normal, directions, h: float = DEFAULT_H, window: fl
     directions : (m, 3) float, tangent directions (projected onto the tangent
         plane and normalized here).
     h : step, m (default :data:`DEFAULT_H`).
-    window : chord half-width W, m; default max(h / 2, 1.5 x the median edge
-        length near p).
+    window : chord half-width W, m; default max(h / 2, 2 x the longest section
+        segment near p), never across a sharp turn (see :mod:`planning.mesh_section`).
 
     Returns
     -------

@@ -11,7 +11,11 @@ In the section plane the polyline is read as (s, z) = ((x - p) . v, (x - p) . n)
 The slope g'(sigma) at arc length sigma is the slope of the chord from the
 polyline point at sigma - W to the one at sigma + W, i.e. the mean tangent
 over a window of half-width W (the angle is clipped to +-85 degrees so a
-fold stays finite). kappa = (g'(sigma_h) - g'(sigma_0)) / h where sigma_0 is
+fold stays finite). By default W = max(h / 2, 2 x the longest section
+segment overlapping [-h/2, 3h/2]), so that on a coarse tessellation every
+chord spans more than one facet, but a window never reaches across a sharp
+turn of the section (> 30 degrees: an edge of the object) that lies farther
+than h / 2 from its centre. kappa = (g'(sigma_h) - g'(sigma_0)) / h where sigma_0 is
 p's foot on the polyline and sigma_h the first point ahead with s = h.
 On a polygon inscribed in a circle the chord over a symmetric window is
 parallel to the circle's tangent at the window's centre, so coarse and fine
@@ -25,8 +29,10 @@ import numpy as np
 
 #: largest chord angle used for a slope, rad (a fold -> large but finite slope)
 MAX_CHORD_ANGLE = float(np.deg2rad(85.0))
-#: faces (nearest by centroid) examined to find the start face
+#: faces (nearest by a distance lower bound) examined to find the start face
 _N_CANDIDATES = 48
+#: a section vertex turning by more than this is a sharp feature (object edge), rad
+SHARP_TURN = float(np.deg2rad(30.0))
 #: default chord half-width W = max(h / 2, SPACING_FACTOR x longest nearby section segment)
 SPACING_FACTOR = 2.0
 _MAX_STEPS = 100000
@@ -52,7 +58,10 @@ class _Topology:
         second = ~first
         ef[flat_sorted[second], 1] = face_of[order][second]
         self.edge_faces = ef
-        self.centroids = self.vertices[self.faces].mean(axis=1)
+        tri = self.vertices[self.faces]
+        self.centroids = tri.mean(axis=1)
+        # bounding-sphere radius of each face about its centroid
+        self.radii = np.linalg.norm(tri - self.centroids[:, None, :], axis=2).max(axis=1)
         self.edge_lengths = np.linalg.norm(self.vertices[self.edges[:, 1]] - self.vertices[self.edges[:, 0]], axis=1)
 
 
@@ -127,19 +136,39 @@ class _Plane:
         return pts
 
 
-def _start(topo: _Topology, plane: _Plane, p: np.ndarray) -> tuple[int, list[int]] | None:
+def _candidates(topo: _Topology, p: np.ndarray) -> np.ndarray:
+    """Faces that may be nearest to p (where the section through p must start).
+
+    Ranked by a lower bound of the point-face distance, |p - centroid| minus the
+    face's bounding radius, so long thin faces next to p are not missed.
+    """
     k = min(_N_CANDIDATES, topo.faces.shape[0])
-    dist = np.linalg.norm(topo.centroids - p, axis=1)
-    cand = np.argpartition(dist, k - 1)[:k] if k < dist.shape[0] else np.arange(dist.shape[0])
-    best = None
-    for f in cand[np.argsort(dist[cand])]:
-        ce = plane.crossing_edges(int(f))
-        if len(ce) != 2:
-            continue
-        dd, _ = _segment_foot(plane.point_on(ce[0]), plane.point_on(ce[1]), p)
-        if best is None or dd < best[0]:
-            best = (dd, int(f), ce)
-    return None if best is None else (best[1], best[2])
+    lower = np.linalg.norm(topo.centroids - p, axis=1) - topo.radii
+    return np.argpartition(lower, k - 1)[:k] if k < lower.shape[0] else np.arange(lower.shape[0])
+
+
+def _start(topo: _Topology, plane: _Plane, p: np.ndarray, cand: np.ndarray) -> tuple[int, list[int]] | None:
+    """The candidate face crossed by the plane whose section segment passes closest to p."""
+    fe = topo.face_edges[cand]  # (k, 3)
+    cr = plane.crossing[fe]
+    ok = cr.sum(axis=1) == 2
+    if not np.any(ok):
+        return None
+    fe, cand, cr = fe[ok], cand[ok], cr[ok]
+    # the two crossing edges of each face, in face-edge order
+    order = np.argsort(~cr, axis=1, kind="stable")[:, :2]
+    e2 = np.take_along_axis(fe, order, axis=1)  # (k', 2)
+    ends = topo.edges[e2]  # (k', 2, 2) vertex ids
+    da, db = plane.d[ends[..., 0]], plane.d[ends[..., 1]]
+    t = da / (da - db)
+    va, vb = topo.vertices[ends[..., 0]], topo.vertices[ends[..., 1]]
+    x = va + t[..., None] * (vb - va)  # (k', 2, 3)
+    ab = x[:, 1] - x[:, 0]
+    L2 = np.einsum("ij,ij->i", ab, ab)
+    s = np.where(L2 > 0, np.einsum("ij,ij->i", p - x[:, 0], ab) / np.where(L2 > 0, L2, 1.0), 0.0)
+    foot = x[:, 0] + np.clip(s, 0.0, 1.0)[:, None] * ab
+    best = int(np.argmin(np.linalg.norm(foot - p, axis=1)))
+    return int(cand[best]), [int(e2[best, 0]), int(e2[best, 1])]
 
 
 def _interp(sig: np.ndarray, xy: np.ndarray, at: float) -> np.ndarray:
@@ -153,7 +182,21 @@ def _slope(sig: np.ndarray, xy: np.ndarray, at: float, W: float) -> float:
     return float(np.tan(np.clip(ang, -MAX_CHORD_ANGLE, MAX_CHORD_ANGLE)))
 
 
-def section_polyline(mesh, point, normal, direction, reach: float):
+def _sharp_vertices(sig: np.ndarray, sz: np.ndarray) -> np.ndarray:
+    """Arc lengths of polyline vertices where the section turns by more than SHARP_TURN."""
+    d = np.diff(sz, axis=0)
+    ang = np.arctan2(d[:, 1], d[:, 0])
+    turn = np.abs(np.angle(np.exp(1j * np.diff(ang))))
+    return sig[1:-1][turn > SHARP_TURN]
+
+
+def _clip_window(W: float, centre: float, sharp: np.ndarray, h: float) -> float:
+    if sharp.size == 0:
+        return W
+    return max(h / 2.0, min(W, float(np.min(np.abs(sharp - centre)))))
+
+
+def section_polyline(mesh, point, normal, direction, reach: float, candidates=None):
     """Section polyline through ``point`` in (s, z) coordinates, oriented so s increases at p.
 
     Returns
@@ -167,7 +210,8 @@ def section_polyline(mesh, point, normal, direction, reach: float):
     n = np.asarray(normal, dtype=float)
     v = np.asarray(direction, dtype=float)
     plane = _Plane(topo, p, np.cross(n, v) / np.linalg.norm(np.cross(n, v)))
-    st = _start(topo, plane, p)
+    cand = _candidates(topo, p) if candidates is None else candidates
+    st = _start(topo, plane, p, cand)
     if st is None:
         return None
     face, (ea, eb) = st
@@ -209,12 +253,13 @@ def section_kappa(mesh, point, normal, directions, h: float, window: float | Non
         W_fixed = float(window)
         if not np.isfinite(W_fixed) or W_fixed <= 0:
             raise ValueError(f"window must be > 0, got {window}")
+    cand = _candidates(topology(mesh), p)
     out = np.empty(V.shape[0])
     for j, v in enumerate(V):
         W = W_fixed if window is not None else h / 2.0
         reach = 2.0 * h + 2.0 * W
         while True:
-            res = section_polyline(mesh, p, n, v, reach)
+            res = section_polyline(mesh, p, n, v, reach, cand)
             if res is None:
                 raise ValueError("the section plane does not cut the mesh near the point (is the point on the mesh?)")
             sz, sig = res
@@ -239,5 +284,10 @@ def section_kappa(mesh, point, normal, directions, h: float, window: float | Non
             sig_h = float(np.interp(h, s_m, sig_m))
         else:
             sig_h = h
-        out[j] = (_slope(sig, sz, sig_h, W) - _slope(sig, sz, 0.0, W)) / h
+        # a window never reaches across a sharp turn of the section (an edge of the object)
+        # farther than h / 2 from its centre
+        sharp = _sharp_vertices(sig, sz)
+        W0 = _clip_window(W, 0.0, sharp, h)
+        Wh = _clip_window(W, sig_h, sharp, h)
+        out[j] = (_slope(sig, sz, sig_h, Wh) - _slope(sig, sz, 0.0, W0)) / h
     return out

@@ -198,3 +198,15 @@ def test_figure_eight_has_concave_edges_at_the_waist():
     np.testing.assert_allclose(ce.points[:, :, 0], 0.0, atol=0.004)
     np.testing.assert_allclose(np.abs(ce.points[:, :, 1]), np.sqrt(0.02**2 - 0.015**2), atol=0.002)
     assert np.any(ce.points[:, 0, 1] > 0) and np.any(ce.points[:, 0, 1] < 0)
+
+
+def test_mesh_kappa_near_the_end_of_long_thin_faces():
+    # the side triangles of this cylinder span its whole height; near the top their centroids are far
+    # from p while the cap's are close, and the horizontal section must still start on the side
+    R = 0.03
+    mesh = trimesh.creation.cylinder(radius=R, height=0.2, sections=32)
+    n = np.array([np.cos(0.1), np.sin(0.1), 0.0])
+    p, _, _ = trimesh.proximity.closest_point_naive(mesh, [R * n + [0, 0, 0.09]])
+    k = curvature.mesh_kappa(mesh, p[0], n, [[-np.sin(0.1), np.cos(0.1), 0.0], [0, 0, -1.0]], h=H)
+    assert k[0] == pytest.approx(-1 / np.sqrt(R**2 - H**2), rel=MESH_RTOL)
+    assert abs(k[1]) <= MESH_RTOL / R
