@@ -25,6 +25,8 @@ Only numpy is imported (the mesh is a trimesh.Trimesh).
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 #: largest chord angle used for a slope, rad (a fold -> large but finite slope)
@@ -58,6 +60,9 @@ class _Topology:
         second = ~first
         ef[flat_sorted[second], 1] = face_of[order][second]
         self.edge_faces = ef
+        # plain lists for the sequential walk (fast scalar indexing)
+        self.edge_faces_list = ef.tolist()
+        self.face_edges_list = self.face_edges.tolist()
         tri = self.vertices[self.faces]
         self.centroids = tri.mean(axis=1)
         # bounding-sphere radius of each face about its centroid
@@ -96,6 +101,8 @@ def _segment_foot(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> tuple[float, f
 
 
 class _Plane:
+    """The cutting plane: vertex sides, crossing edges and their section points."""
+
     def __init__(self, topo: _Topology, p: np.ndarray, q: np.ndarray):
         self.topo = topo
         d = (topo.vertices - p) @ q
@@ -103,36 +110,42 @@ class _Plane:
         e = topo.edges
         self.crossing = self.pos[e[:, 0]] != self.pos[e[:, 1]]
         self.d = d
+        ids = np.flatnonzero(self.crossing)
+        a, b = e[ids, 0], e[ids, 1]
+        t = d[a] / (d[a] - d[b])
+        x = topo.vertices[a] + t[:, None] * (topo.vertices[b] - topo.vertices[a])
+        self._points = dict(zip(ids.tolist(), map(tuple, x.tolist())))
 
     def point_on(self, edge: int) -> np.ndarray:
-        a, b = self.topo.edges[edge]
-        da, db = self.d[a], self.d[b]
-        t = da / (da - db)
-        va, vb = self.topo.vertices[a], self.topo.vertices[b]
-        return va + t * (vb - va)
+        return np.array(self._points[edge])
 
     def crossing_edges(self, face: int) -> list[int]:
-        return [int(e) for e in self.topo.face_edges[face] if self.crossing[e]]
+        return [e for e in self.topo.face_edges_list[face] if e in self._points]
 
-    def walk(self, face: int, edge: int, p: np.ndarray, reach: float) -> list[np.ndarray]:
-        """Section points from ``edge`` onwards, leaving ``face``, until ``reach`` arc length."""
-        pts = [self.point_on(edge)]
-        length = float(np.linalg.norm(pts[0] - p))
+    def walk(self, face: int, edge: int, p: np.ndarray, reach: float) -> list[tuple]:
+        """Section points (tuples) from ``edge`` onwards, leaving ``face``, until ``reach`` arc length."""
+        pts_of = self._points
+        edge_faces = self.topo.edge_faces_list
+        face_edges = self.topo.face_edges_list
+        x = pts_of[edge]
+        pts = [x]
+        length = math.dist(x, tuple(p))
         start_face = face
         for _ in range(_MAX_STEPS):
             if length >= reach:
                 break
-            f0, f1 = self.topo.edge_faces[edge]
+            f0, f1 = edge_faces[edge]
             nxt = f1 if f0 == face else f0
             if nxt < 0 or nxt == start_face:
                 break
-            others = [e for e in self.crossing_edges(nxt) if e != edge]
+            others = [e for e in face_edges[nxt] if e != edge and e in pts_of]
             if not others:
                 break
-            face, edge = int(nxt), others[0]
-            x = self.point_on(edge)
-            length += float(np.linalg.norm(x - pts[-1]))
-            pts.append(x)
+            face, edge = nxt, others[0]
+            y = pts_of[edge]
+            length += math.dist(y, x)
+            pts.append(y)
+            x = y
         return pts
 
 
@@ -209,7 +222,8 @@ def section_polyline(mesh, point, normal, direction, reach: float, candidates=No
     p = np.asarray(point, dtype=float)
     n = np.asarray(normal, dtype=float)
     v = np.asarray(direction, dtype=float)
-    plane = _Plane(topo, p, np.cross(n, v) / np.linalg.norm(np.cross(n, v)))
+    q = np.array([n[1] * v[2] - n[2] * v[1], n[2] * v[0] - n[0] * v[2], n[0] * v[1] - n[1] * v[0]])
+    plane = _Plane(topo, p, q / np.linalg.norm(q))
     cand = _candidates(topo, p) if candidates is None else candidates
     st = _start(topo, plane, p, cand)
     if st is None:
@@ -253,10 +267,13 @@ def section_kappa(mesh, point, normal, directions, h: float, window: float | Non
         W_fixed = float(window)
         if not np.isfinite(W_fixed) or W_fixed <= 0:
             raise ValueError(f"window must be > 0, got {window}")
-    cand = _candidates(topology(mesh), p)
+    topo = topology(mesh)
+    cand = _candidates(topo, p)
+    # first guess of the window from the edges near p (avoids most re-walks)
+    local = float(np.median(topo.edge_lengths[topo.face_edges[cand].ravel()]))
     out = np.empty(V.shape[0])
     for j, v in enumerate(V):
-        W = W_fixed if window is not None else h / 2.0
+        W = W_fixed if window is not None else max(h / 2.0, SPACING_FACTOR * local)
         reach = 2.0 * h + 2.0 * W
         while True:
             res = section_polyline(mesh, p, n, v, reach, cand)
