@@ -45,7 +45,7 @@ class ClosingParams:
     refine_iters : int — regula-falsi iterations refining a touch angle
     """
 
-    angle_step: float = 0.04
+    angle_step: float = 0.08
     contact_tol: float = 0.001
     penetration_tol: float = 0.002
     grid_spacing: float = 0.002
@@ -239,8 +239,8 @@ def close_fingers(hand: HandModel, obj: ObjectGeometry, X_OH: np.ndarray, q_open
 
     Returns
     -------
-    list of B :class:`ClosingResult`; contacts are listed for EVERY finger
-    (including ones that did not close) whose flanges are within
+    list of B :class:`ClosingResult`; one contact per finger that touches
+    (including fingers that did not close): its most distal flange within
     ``contact_tol`` of the object.
     """
     params = params or ClosingParams()
@@ -258,15 +258,17 @@ def close_fingers(hand: HandModel, obj: ObjectGeometry, X_OH: np.ndarray, q_open
         return results
     # contacts: the closest sample point of every flange within contact_tol, projected on the mesh
     X_HB = hand.link_poses(q[idx])
-    cand = []  # (b, finger, flange, point_O, gap)
+    cand = []  # (b, finger, flange, point_O, gap): the most distal touching flange per finger
     for i, f in enumerate(hand.fingers):
-        for j in range(f.n_joints):
+        taken = np.zeros(len(idx), dtype=bool)
+        for j in reversed(range(f.n_joints)):
             P = transform_points(X_OH[idx] @ X_HB[:, i, j], f.points[j])  # (b, n, 3)
             g = obj.sdf(P)
             arg = g.argmin(axis=1)
             gmin = g[np.arange(len(idx)), arg]
-            for n in np.flatnonzero(gmin <= params.contact_tol):
+            for n in np.flatnonzero((gmin <= params.contact_tol) & ~taken):
                 cand.append((int(n), i, j, P[n, arg[n]], float(gmin[n])))
+                taken[n] = True
     per = {int(n): [] for n in range(len(idx))}
     if cand:
         pts = np.array([c[3] for c in cand])
