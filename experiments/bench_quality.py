@@ -15,6 +15,9 @@ cone, in one run:
 
 It prints both throughputs, their ratio, and the largest relative difference
 of every value (tolerance 1e-9); exit status 1 if any value or status differs.
+With ``--baseline-n B`` the baseline runs on the first B of the N grasps only
+(its throughput is measured on those, values are compared on those), which
+lets a large N exercise ``--workers`` without hours of baseline.
 """
 from __future__ import annotations
 
@@ -121,6 +124,9 @@ def compare(a: list[dict], b: list[dict]) -> tuple[dict, list[str]]:
 def add_arguments(parser) -> None:
     parser.add_argument("--n", type=int, default=40, help="number of grasps (default 40)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the random grasps (default 0)")
+    parser.add_argument("--baseline-n", type=int, default=None,
+                        help="run the (slow) baseline on the first B grasps only: its throughput is measured "
+                             "on those and values are compared on those (default: all N)")
     parser.add_argument("--workers", default="auto", help="passed to `ncgrasp quality --workers` (default auto)")
     parser.add_argument("--mu", type=float, default=0.5, help="friction coefficient, both sides (default 0.5)")
     parser.add_argument("--k", type=float, default=0.005, help="expansion gain k, both sides (default 0.005)")
@@ -129,6 +135,9 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     if args.n < 1:
         raise UsageError(f"--n must be >= 1, got {args.n}")
+    nb = args.n if args.baseline_n is None else args.baseline_n
+    if not 1 <= nb <= args.n:
+        raise UsageError(f"--baseline-n must be between 1 and --n ({args.n}), got {nb}")
     grasps = random_grasps(args.n, args.seed)
     with tempfile.TemporaryDirectory(prefix="ncgrasp-bench-") as tmp:
         inp = Path(tmp) / "grasps.jsonl"
@@ -144,18 +153,20 @@ def run(args) -> int:
             raise UsageError(f"`ncgrasp quality` failed with status {proc.returncode}")
         fast = [json.loads(line) for line in out.read_text().splitlines()]
     t0 = time.perf_counter()
-    slow = [baseline_one(g, args.mu, args.k) for g in grasps]
+    slow = [baseline_one(g, args.mu, args.k) for g in grasps[:nb]]
     t_base = time.perf_counter() - t0
-    worst, bad = compare(fast, slow)
-    n_fc = {c: sum(r[c]["force_closure"] for r in slow) for c in ("standard", "expanded")}
+    if len(fast) != args.n:
+        raise UsageError(f"`ncgrasp quality` returned {len(fast)} results for {args.n} grasps")
+    worst, bad = compare(fast[:nb], slow)
+    n_fc = {c: sum(r[c]["force_closure"] for r in fast) for c in ("standard", "expanded")}
     print(f"grasps: {args.n} ({N_CONTACTS} contacts x {N_EDGES} edges, seed {args.seed}, mu {args.mu}, k {args.k}); "
           f"force closure: standard {n_fc['standard']}, expanded {n_fc['expanded']}")
-    print(f"baseline (per-grasp scipy ConvexHull loop, full 729-point Minkowski sum): "
-          f"{args.n / t_base:.3f} grasps/s ({t_base:.2f} s)")
+    print(f"baseline (per-grasp scipy ConvexHull loop, full 729-point Minkowski sum, first {nb} grasps): "
+          f"{nb / t_base:.3f} grasps/s ({t_base:.2f} s)")
     print(f"ncgrasp quality (fresh process, --workers {args.workers}, start-up included): "
           f"{args.n / t_cli:.3f} grasps/s ({t_cli:.2f} s)")
-    print(f"throughput ratio (ncgrasp quality / baseline): {t_base / t_cli:.2f}x")
-    print("max relative difference: " + ", ".join(f"{k} {v:.1e}" for k, v in worst.items())
+    print(f"throughput ratio (ncgrasp quality / baseline): {(args.n / t_cli) / (nb / t_base):.2f}x")
+    print(f"max relative difference on the {nb} compared grasps: " + ", ".join(f"{k} {v:.1e}" for k, v in worst.items())
           + f" (tolerance {REL_TOL:g}): " + ("OK" if not bad else f"{len(bad)} MISMATCHES"))
     for line in bad[:10]:
         print("  " + line)
