@@ -225,7 +225,7 @@ def test_regeneration_reproduces_meshes_sdfs_and_info(tmp_path):
 @_NEEDS_EXTRA
 @pytest.mark.slow
 def test_coacd_decomposition_reproduces_the_committed_pieces(tmp_path):
-    """Stage 2 (CoACD, fixed seed) on the DoraLogo and the convex controls: same pieces.
+    """Stage 2 (CoACD, fixed seed) on every object: the committed pieces come back.
 
     With the tool versions recorded in MANIFEST.json the pieces are
     bit-identical (CoACD was bit-reproducible on the development machine);
@@ -237,7 +237,7 @@ def test_coacd_decomposition_reproduces_the_committed_pieces(tmp_path):
     root = models.package_root() / "objects"
     shutil.copy(root / "objects.json", tmp_path / "objects.json")
     shutil.copy(root / "MANIFEST.json", tmp_path / "MANIFEST.json")
-    names = ["doralogo", "box", "cylinder"]
+    names = NAMES
     generate.generate(tmp_path, only=names)
     exact = _same_tool_versions()
     for name in names:

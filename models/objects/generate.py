@@ -40,16 +40,19 @@ from models.objects import shapes
 
 DEFAULT_OUT = Path(__file__).resolve().parent
 
-#: CoACD parameters (fixed; ``seed`` makes the search deterministic).
+#: CoACD parameters (fixed; ``seed`` makes the search deterministic). The
+#: concavity threshold is CoACD's default; the search budget (resolution, MCTS
+#: nodes/iterations/depth) is reduced from CoACD's defaults so that the whole
+#: decomposition reruns in the test suite (~15 s) with the same coverage.
 COACD_PARAMS = {
     "threshold": 0.05,
     "max_convex_hull": -1,
     "preprocess_mode": "auto",
     "preprocess_resolution": 50,
-    "resolution": 2000,
-    "mcts_nodes": 20,
-    "mcts_iterations": 150,
-    "mcts_max_depth": 3,
+    "resolution": 800,
+    "mcts_nodes": 10,
+    "mcts_iterations": 40,
+    "mcts_max_depth": 2,
     "pca": False,
     "merge": True,
     "max_ch_vertex": 128,
