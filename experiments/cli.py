@@ -31,6 +31,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "show-grasp": ("experiments.show_grasp", "write a Meshcat HTML of one grasp from a database"),
     "table1": ("experiments.table1", "reproduce Table I (planning time per planner and object)"),
     "fig10": ("experiments.fig10", "reproduce Fig. 10 (quality distributions of both planners)"),
+    "bench-planners": ("experiments.bench_planners", "benchmark NC vs random planner speed side by side"),
     "trial": ("experiments.trial_cli", "run one bin-picking trial in the Drake station"),
     "table2": ("experiments.table2", "Monte Carlo bin-picking campaign reproducing Table II"),
     "bench-campaign": ("experiments.bench_campaign", "benchmark campaign throughput with 1 and 2 workers (parallel efficiency)"),

@@ -1,0 +1,59 @@
+"""``ncgrasp bench-planners``: NC vs random planner speed, measured side by side.
+
+For each object the two planners run interleaved (NC, random, NC, random, ...)
+in one process, so both see the same machine load; reported are the median
+times to N valid three-finger grasps — generation only (sampling + closing +
+contacts) and total (with κ and both metrics) — and the ratio random / NC.
+The load average is printed so absolute times can be judged (this machine's
+2 cores are shared).
+
+    ncgrasp bench-planners --grasps 100 --repeats 3 [--objects duck bottle doralogo]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+
+import numpy as np
+
+from experiments.errors import UsageError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--grasps", type=int, default=100)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--objects", nargs="+", default=["duck", "bottle", "doralogo"])
+    parser.add_argument("--no-evaluate", action="store_true", help="time generation only (skip κ and metrics)")
+
+
+def run(args: argparse.Namespace) -> int:
+    import models.objects as mo
+    from planning.grasp_cache import make_planner, resolve_object
+
+    if args.grasps < 1 or args.repeats < 1:
+        raise UsageError("--grasps and --repeats must be >= 1")
+    bad = [o for o in args.objects if o not in mo.names()]
+    if bad:
+        raise UsageError(f"unknown object(s) {', '.join(bad)}")
+    print(f"load average at start: {os.getloadavg()[0]:.2f} (cores: {os.cpu_count()})")
+    print(f"{'object':9s} {'NC gen':>8s} {'rand gen':>8s} {'ratio':>6s} | {'NC tot':>8s} {'rand tot':>8s} "
+          f"{'ratio':>6s} | NC grasps/s (gen)  random grasps/s (gen)")
+    for name in args.objects:
+        obj = resolve_object(name)
+        planners = {p: make_planner(p, obj) for p in ("nc", "random")}
+        t = {p: {"gen": [], "tot": []} for p in planners}
+        for r in range(args.repeats):
+            for p, s in planners.items():
+                res = s.plan(args.grasps, args.seed + r, evaluate_quality=not args.no_evaluate)
+                if len(res.grasps) < args.grasps:
+                    raise UsageError(f"{name}/{p}: {res.message}")
+                t[p]["gen"].append(res.time_generate_s)
+                t[p]["tot"].append(res.time_s)
+        m = {p: {k: float(np.median(v)) for k, v in d.items()} for p, d in t.items()}
+        print(f"{name:9s} {m['nc']['gen']:8.3f} {m['random']['gen']:8.3f} {m['random']['gen'] / m['nc']['gen']:6.2f} | "
+              f"{m['nc']['tot']:8.3f} {m['random']['tot']:8.3f} {m['random']['tot'] / m['nc']['tot']:6.2f} | "
+              f"{args.grasps / m['nc']['gen']:8.1f} {args.grasps / m['random']['gen']:18.1f}")
+    print(f"load average at end: {os.getloadavg()[0]:.2f}; times are medians over {args.repeats} interleaved repeats "
+          f"of N = {args.grasps} grasps (s); ratio = random / NC")
+    return 0
