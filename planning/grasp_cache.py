@@ -4,7 +4,8 @@
 and planner, building it on first use and afterwards only loading it.  The
 file name carries a key hashed from everything that determines the grasps:
 the mesh's sha256, the hand SDF's sha256, the planner, every planner/closing/
-metric parameter, the number of grasps, the seed and the schema version — so a
+metric parameter, the number of grasps, the seed, the schema version and the
+planners' :data:`ALGORITHM_VERSION` — so a
 changed mesh or parameter gets a new database and a cached one is never
 re-planned.  Builds write to a temporary file and ``os.replace`` it into place,
 so two processes building the same database at once both end with a complete
@@ -37,6 +38,9 @@ PLANNERS = ("nc", "random")
 DEFAULT_N_GRASPS = 100
 #: seed of cached databases
 DEFAULT_SEED = 0
+#: bumped whenever a change of the planners' code changes the grasps a seed gives,
+#: so cached databases of older code are not reused
+ALGORITHM_VERSION = 1
 
 
 @dataclass(frozen=True)
@@ -113,7 +117,7 @@ def cache_key(mesh_sha: str, planner: str, params: PlannerParams, n_grasps: int,
     pp.pop("time_budget_s")  # how long we may wait does not change the grasps
     blob = json.dumps({"mesh": mesh_sha, "hand": _file_sha(models.hand_sdf_path()), "planner": planner,
                        "params": pp, "n_grasps": int(n_grasps), "seed": int(seed),
-                       "schema": SCHEMA_VERSION}, sort_keys=True, default=str)
+                       "schema": SCHEMA_VERSION, "algorithm": ALGORITHM_VERSION}, sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
