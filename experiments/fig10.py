@@ -110,6 +110,9 @@ def plot(data: dict, path: Path) -> None:
                     pos.append(3 * i + j)
                     vals.append(v)
                     cols.append(colors[planner])
+        if measure == "gws_volume":
+            tiny = min((v[v > 0].min() for v in vals if np.any(v > 0)), default=1e-12) / 10
+            vals = [np.maximum(v, tiny) for v in vals]
         bp = ax.boxplot(vals, positions=pos, widths=0.8, patch_artist=True, showmeans=True)
         for patch, c in zip(bp["boxes"], cols):
             patch.set_facecolor(c)
@@ -117,8 +120,13 @@ def plot(data: dict, path: Path) -> None:
         ax.set_xticks([3 * i + 0.5 for i in range(len(names))])
         ax.set_xticklabels(names)
         ax.set_title(title, fontsize=10)
-        if measure == "gws_volume":
-            ax.set_yscale("symlog", linthresh=1e-9)
+        if measure == "gws_volume":  # log scale; a zero volume (degenerate) is drawn at the floor
+            pos_vals = np.concatenate([v[v > 0] for v in vals]) if vals else np.array([1.0])
+            floor = pos_vals.min() / 10 if len(pos_vals) else 1e-12
+            for b in bp["fliers"]:
+                b.set_ydata(np.maximum(b.get_ydata(), floor))
+            ax.set_yscale("log")
+            ax.set_ylim(bottom=floor)
         ax.grid(axis="y", alpha=0.3)
     handles = [plt.Rectangle((0, 0), 1, 1, color=colors[p], alpha=0.5) for p in ("nc", "random")]
     fig.legend(handles, ["NC planner", "random planner"], loc="upper right")
