@@ -98,3 +98,20 @@ def test_two_processes_building_at_once(tmp_path):
     files = list(tmp_path.glob("*.json"))
     assert len(files) == 1 and not list(tmp_path.glob(".*"))
     assert len(GraspDatabase.load(files[0])) == 2
+
+
+def test_stored_contacts_lie_on_the_mesh_and_finger1_on_a_concave_edge(db, tmp_path):
+    from planning import curvature
+    from planning.mesh_geometry import closest_points
+
+    back = GraspDatabase.load(db.save(tmp_path / "db.json"))
+    mesh = grasp_cache.resolve_object("bottle").mesh
+    pts = np.array([c.p_OC for g in back.grasps for c in g.contacts])
+    _, dist, _, _ = closest_points(mesh, pts)
+    assert dist.max() < 1e-9
+    seg = curvature.concave_edges(mesh).points
+    for g in back.grasps:
+        p = g.contacts[0].p_OC
+        a, b = seg[:, 0], seg[:, 1]
+        t = np.clip(np.einsum("ij,ij->i", p - a, b - a) / np.einsum("ij,ij->i", b - a, b - a), 0, 1)
+        assert np.linalg.norm(a + t[:, None] * (b - a) - p, axis=1).min() < 1e-9
