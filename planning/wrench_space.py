@@ -38,6 +38,9 @@ REL_TOL = 1e-9
 #: absolute tolerance on singular values / generalized cross products of
 #: orthonormal face bases (a smaller value means "linearly dependent")
 RANK_TOL = 1e-9
+#: combinations this close to rank deficiency are still used, but they also
+#: switch on the complete enumeration (special or nearly special geometry)
+NEAR_RANK_TOL = 1e-6
 
 
 def contact_wrenches(point, forces, com, torque_scale: float) -> np.ndarray:
@@ -285,10 +288,10 @@ def _normals_hierarchical(lattices, active, pattern):
             norm = np.linalg.norm(y, axis=1)
             keep = norm > RANK_TOL
             c = np.einsum("kDq,kq->kD", Q[keep], y[keep] / norm[keep, None])
-            return c, combos[keep], n_bad + int(np.count_nonzero(~keep))
+            return c, combos[keep], n_bad + int(np.count_nonzero(norm <= NEAR_RANK_TOL))
         u, sv, _ = np.linalg.svd(M, full_matrices=True)
         keep = sv[:, d - 1] > RANK_TOL
-        n_bad += int(np.count_nonzero(~keep))
+        n_bad += int(np.count_nonzero(sv[:, d - 1] <= NEAR_RANK_TOL))
         Q = np.einsum("kDq,kqr->kDr", Q[keep], u[keep][:, :, d:])
         combos = combos[keep]
     raise AssertionError("unreachable")  # pragma: no cover

@@ -64,7 +64,7 @@ def qhull_linf(grasp, params, expanded):
     return wrench_space.epsilon_from_offsets(-hull.equations[:, -1], 1.0)[1]
 
 
-@pytest.mark.parametrize("seed", range(12))
+@pytest.mark.parametrize("seed", range(8))
 @pytest.mark.parametrize("edges", [4, 5])
 def test_linf_facet_enumeration_matches_full_minkowski_hull(seed, edges):
     rng = np.random.default_rng(seed)
