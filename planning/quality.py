@@ -28,7 +28,6 @@ Only numpy and scipy are imported (never Drake).
 """
 from __future__ import annotations
 
-import enum
 import math
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
@@ -37,6 +36,7 @@ from typing import Sequence
 import numpy as np
 
 from planning import friction, wrench_space
+from planning.wrench_space import QualityStatus
 
 #: default friction coefficient
 DEFAULT_MU = 0.5
@@ -45,15 +45,6 @@ DEFAULT_MU = 0.5
 DEFAULT_K = 0.005
 #: default torque scale lambda, m
 DEFAULT_TORQUE_SCALE = 1.0
-
-
-class QualityStatus(str, enum.Enum):
-    """Why a metric has the value it has."""
-
-    FORCE_CLOSURE = "force_closure"
-    NOT_FORCE_CLOSURE = "not_force_closure"
-    DEGENERATE = "degenerate"
-    TOO_FEW_CONTACTS = "too_few_contacts"
 
 
 def _vec(x, name: str) -> np.ndarray:
@@ -244,9 +235,9 @@ def _evaluate_one(grasp: Grasp, params: MetricParams, expanded: bool) -> Quality
     vertex_sets, faces = contact_sets(grasp, params, expanded)
     union = np.vstack([v[1:] for v in vertex_sets])
     l1 = wrench_space.l1_metrics(union)
-    if l1.status == "degenerate":
+    if l1.status is QualityStatus.DEGENERATE:
         return _zero(QualityStatus.DEGENERATE)
-    if l1.status == "not_force_closure":
+    if l1.status is QualityStatus.NOT_FORCE_CLOSURE:
         return QualityResult(0.0, 0.0, l1.volume, False, QualityStatus.NOT_FORCE_CLOSURE)
     eps_inf = wrench_space.linf_epsilon(vertex_sets, faces)
     if eps_inf is None:  # cannot happen for a full-dimensional L1 hull; be explicit anyway

@@ -27,6 +27,7 @@ Only numpy and scipy (``scipy.spatial``, on first use) are imported.
 """
 from __future__ import annotations
 
+import enum
 import itertools
 from dataclasses import dataclass
 
@@ -66,11 +67,20 @@ def contact_wrenches(point, forces, com, torque_scale: float) -> np.ndarray:
     return np.hstack([f, tau / torque_scale])
 
 
+class QualityStatus(str, enum.Enum):
+    """Why a metric has the value it has (re-exported by :mod:`planning.quality`)."""
+
+    FORCE_CLOSURE = "force_closure"
+    NOT_FORCE_CLOSURE = "not_force_closure"
+    DEGENERATE = "degenerate"
+    TOO_FEW_CONTACTS = "too_few_contacts"
+
+
 @dataclass(frozen=True)
 class HullMetrics:
-    """Result of one hull: status code and values (see :mod:`planning.quality`)."""
+    """Result of one L1 hull: status and values (see :mod:`planning.quality`)."""
 
-    status: str  # "force_closure" | "not_force_closure" | "degenerate"
+    status: QualityStatus
     epsilon: float
     volume: float
 
@@ -122,10 +132,11 @@ def l1_metrics(wrenches: np.ndarray) -> HullMetrics:
     """
     res = hull_offsets(wrenches)
     if res is None:
-        return HullMetrics("degenerate", 0.0, 0.0)
+        return HullMetrics(QualityStatus.DEGENERATE, 0.0, 0.0)
     offsets, volume = res
     inside, eps = epsilon_from_offsets(offsets, _scale(wrenches))
-    return HullMetrics("force_closure" if inside else "not_force_closure", eps, volume)
+    status = QualityStatus.FORCE_CLOSURE if inside else QualityStatus.NOT_FORCE_CLOSURE
+    return HullMetrics(status, eps, volume)
 
 
 # --------------------------------------------------------------------------
