@@ -16,8 +16,10 @@ checked.
 Each solve tries the current configuration as the first initial guess and
 then ``num_seeds`` random guesses inside the joint limits (seeded
 ``numpy.random.Generator``), with a quadratic cost pulling the solution to
-the current configuration; among the feasible solutions the one nearest the
-current configuration is returned.
+the current configuration (so the first guess yields the locally nearest
+solution); the first verified solution in that order is returned. For speed,
+each guess is first solved without the distance constraint; only if that
+solution collides is it repaired by a solve with the constraint.
 """
 from __future__ import annotations
 
@@ -29,7 +31,7 @@ from typing import Optional, Sequence
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
-from pydrake.solvers import SnoptSolver, Solve
+from pydrake.solvers import SnoptSolver, Solve, SolverOptions
 
 
 class IkStatus(str, enum.Enum):
@@ -54,6 +56,15 @@ class IkConfig:
         m, pairs farther than this are ignored by the distance constraint.
     num_seeds : int
         Random restarts in addition to the current configuration.
+    max_abs_revolute : float
+        rad, revolute active joints are searched within ``[-this, this]`` (and
+        their own limits). Solutions are then shifted by multiples of 2 pi to
+        the equivalent angle nearest the current configuration.
+    cost_weight : float
+        Weight of the quadratic cost ``|q - q_current|^2`` (a small weight lets
+        SNOPT find feasibility first).
+    max_iterations : int
+        SNOPT major iteration limit per solve (unreachable targets fail fast).
     """
 
     position_tolerance: float = 0.0005
@@ -61,6 +72,9 @@ class IkConfig:
     min_distance: float = 0.005
     influence_distance: float = 0.03
     num_seeds: int = 4
+    max_abs_revolute: float = 2 * math.pi
+    cost_weight: float = 0.01
+    max_iterations: int = 150
 
     def __post_init__(self):
         if self.position_tolerance <= 0 or self.orientation_tolerance <= 0:
@@ -127,9 +141,18 @@ class ArmIk:
         self._config = config
         self._reach_frame = reach_origin_frame
         self._reach = reach
-        self._lower = np.array([j.position_lower_limits()[0] for j in self._joints])
-        self._upper = np.array([j.position_upper_limits()[0] for j in self._joints])
+        lower = np.array([j.position_lower_limits()[0] for j in self._joints])
+        upper = np.array([j.position_upper_limits()[0] for j in self._joints])
+        revolute = np.array([j.type_name() == "revolute" for j in self._joints])
+        self._revolute = revolute
+        L = config.max_abs_revolute
+        self._lower = np.where(revolute, np.maximum(lower, -L), lower)
+        self._upper = np.where(revolute, np.minimum(upper, L), upper)
         self._solver = SnoptSolver() if SnoptSolver().available() and SnoptSolver().enabled() else None
+        self._options = SolverOptions()
+        if self._solver is not None:
+            # IK converges in tens of major iterations; unreachable targets should fail fast
+            self._options.SetOption(self._solver.solver_id(), "Major iterations limit", config.max_iterations)
 
     @property
     def active_joints(self) -> list:
@@ -192,6 +215,35 @@ class ArmIk:
                 return IkResult(IkStatus.OUT_OF_REACH, None)
         cfg = self._config
         q_full = self._plant.GetPositions(plant_context)
+        guesses = [q_current] + [rng.uniform(self._lower, self._upper) for _ in range(cfg.num_seeds)]
+        best: Optional[IkResult] = None
+        for guess in guesses:
+            res = self._solve_once(plant_context, q_full, X_WE, q_current, guess, collision=False)
+            if res is not None and collision:
+                if self.min_distance(plant_context, res.q_active) < cfg.min_distance - 1e-6:
+                    # the unconstrained solution collides: repair it with the distance constraint
+                    res = self._solve_once(plant_context, q_full, X_WE, q_current, res.q_active, collision=True)
+            if res is not None:
+                best = res
+                break
+        self._plant.SetPositions(plant_context, q_full)
+        return best if best is not None else IkResult(IkStatus.NO_SOLUTION, None)
+
+    def _wrap_near(self, q_sol: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
+        """Shift revolute angles by multiples of 2 pi (same pose) to lie nearest ``q_ref``,
+        as long as the shifted value stays within the joint's limits."""
+        out = q_sol.copy()
+        for i in np.nonzero(self._revolute)[0]:
+            k = np.round((q_ref[i] - q_sol[i]) / (2 * math.pi))
+            cand = q_sol[i] + 2 * math.pi * k
+            if self._lower[i] - 1e-9 <= cand <= self._upper[i] + 1e-9:
+                out[i] = cand
+        return out
+
+    def _solve_once(self, plant_context, q_full, X_WE, q_current, guess, collision: bool) -> Optional[IkResult]:
+        """One SNOPT solve from ``guess``; the verified result or None."""
+        cfg = self._config
+        self._plant.SetPositions(plant_context, q_full)
         ik = InverseKinematics(self._plant, plant_context, with_joint_limits=True)
         q = ik.q()
         p = X_WE.translation()
@@ -208,32 +260,30 @@ class ArmIk:
         q_target = q_full.copy()
         q_target[self._idx] = q_current
         W = np.zeros((len(q_full), len(q_full)))
-        W[self._idx, self._idx] = 1.0
+        W[self._idx, self._idx] = cfg.cost_weight
         prog.AddQuadraticErrorCost(W, q_target, q)
-        guesses = [q_current] + [rng.uniform(self._lower, self._upper) for _ in range(cfg.num_seeds)]
-        best: Optional[IkResult] = None
-        best_cost = math.inf
-        for i, guess in enumerate(guesses):
-            q0 = q_full.copy()
-            q0[self._idx] = guess
-            result = self._solver.Solve(prog, q0, None) if self._solver else Solve(prog, q0)
-            if not result.is_success():
-                continue
-            q_sol = result.GetSolution(q)[self._idx]
-            if np.any(q_sol < self._lower - 1e-6) or np.any(q_sol > self._upper + 1e-6):
-                continue
-            X = self.fk(plant_context, q_sol)
-            pos_err = float(np.linalg.norm(X.translation() - p))
-            ang_err = float(X.rotation().inverse().multiply(X_WE.rotation()).ToAngleAxis().angle())
-            if pos_err > math.sqrt(3) * cfg.position_tolerance + 1e-6 or ang_err > cfg.orientation_tolerance + 1e-6:
-                continue
-            cost = float(np.linalg.norm(q_sol - q_current))
-            if cost < best_cost:
-                best, best_cost = IkResult(IkStatus.SOLVED, q_sol, pos_err, ang_err), cost
-            if i == 0:
-                break  # the current configuration's own basin: nearest by construction
-        self._plant.SetPositions(plant_context, q_full)
-        return best if best is not None else IkResult(IkStatus.NO_SOLUTION, None)
+        prog.AddBoundingBoxConstraint(self._lower, self._upper, q[self._idx])
+        q0 = q_full.copy()
+        q0[self._idx] = np.clip(guess, self._lower, self._upper)
+        result = self._solver.Solve(prog, q0, self._options) if self._solver else Solve(prog, q0)
+        # SNOPT may stop at its iteration limit on a feasible point while still
+        # improving the cost: every answer is verified below instead of trusting the flag.
+        q_raw = result.GetSolution(q)
+        if not np.all(np.isfinite(q_raw)):
+            return None
+        q_sol = self._wrap_near(q_raw[self._idx], q_current)
+        if np.any(q_sol < self._lower - 1e-6) or np.any(q_sol > self._upper + 1e-6):
+            return None
+        X = self.fk(plant_context, q_sol)
+        pos_err = float(np.linalg.norm(X.translation() - p))
+        ang_err = float(X.rotation().inverse().multiply(X_WE.rotation()).ToAngleAxis().angle())
+        # the cost pulls solutions onto the tolerance boundary: accept solver-level slack
+        if (pos_err > 1.01 * math.sqrt(3) * cfg.position_tolerance + 1e-5
+                or ang_err > 1.01 * cfg.orientation_tolerance + 1e-5):
+            return None
+        if collision and self.min_distance(plant_context, q_sol) < cfg.min_distance - 1e-4:
+            return None
+        return IkResult(IkStatus.SOLVED, q_sol, pos_err, ang_err)
 
 
 def _joint_index(i: int):

@@ -43,6 +43,11 @@ class Timeline:
         Sorted by ``t_start``; before the first step the first step's target holds.
     torque_limit : float
         N m, per finger joint.
+    settle_damping : float
+        1/s, viscous settling aid on the object (see :class:`SettleDamper`);
+        applied while ``t < settle_until``.
+    settle_until : float
+        s.
     """
 
     arm: object
@@ -50,6 +55,8 @@ class Timeline:
     base_q: np.ndarray
     hand: Sequence[HandStep]
     torque_limit: float
+    settle_damping: float = 0.0
+    settle_until: float = 0.0
 
     def arm_state(self, t: float) -> np.ndarray:
         """Desired [q; v] of the active joints at time ``t``."""
@@ -106,6 +113,7 @@ class CommandSource(LeafSystem):
         self.DeclareVectorOutputPort("base_desired_state", 2 * num_base, self._base)
         self.DeclareVectorOutputPort("hand_desired_state", 2 * num_hand, self._hand)
         self.DeclareVectorOutputPort("hand_torque_limit", num_hand, self._limit)
+        self.DeclareVectorOutputPort("settle_damping", 1, self._damping)
 
     def timeline(self, context) -> Timeline:
         return context.get_abstract_parameter(self._param).get_value()
@@ -137,3 +145,58 @@ class CommandSource(LeafSystem):
 
     def _limit(self, context, out: BasicVector):
         out.SetFromVector(np.full(self._nh, self.timeline(context).torque_limit))
+
+    def _damping(self, context, out: BasicVector):
+        tl = self.timeline(context)
+        out.SetFromVector([tl.settle_damping if context.get_time() < tl.settle_until else 0.0])
+
+
+class SettleDamper(LeafSystem):
+    """A viscous settling aid on one free body: ``F = -c m v``, ``tau = -c I w``.
+
+    Dropping the object is how a trial draws a random *resting* pose; rigid
+    rounded bodies (the duck) otherwise keep rocking for seconds because
+    rolling loses no energy in the contact model. The aid is active only
+    during the settle phase (gain ``c`` from the ``settle_damping`` input, 0
+    afterwards), so grasping, transport and release are pure contact physics.
+
+    Parameters
+    ----------
+    body_index : BodyIndex
+    mass : float
+        kg.
+    inertia : float
+        kg m^2, a representative (mean principal) rotational inertia.
+
+    Ports
+    -----
+    inputs ``object_velocity`` (6: w, v in W), ``settle_damping`` (1, 1/s);
+    output ``spatial_forces`` (list of ExternallyAppliedSpatialForce).
+    """
+
+    def __init__(self, body_index, mass: float, inertia: float):
+        super().__init__()
+        from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+
+        self._body = body_index
+        self._m = float(mass)
+        self._I = float(inertia)
+        self.DeclareVectorInputPort("object_velocity", 6)
+        self.DeclareVectorInputPort("settle_damping", 1)
+        self.DeclareAbstractOutputPort(
+            "spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]), self._calc)
+
+    def _calc(self, context, output):
+        from pydrake.multibody.math import SpatialForce
+        from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+
+        c = float(self.get_input_port(1).Eval(context)[0])
+        f = ExternallyAppliedSpatialForce()
+        f.body_index = self._body
+        f.p_BoBq_B = np.zeros(3)
+        if c > 0.0:
+            V = self.get_input_port(0).Eval(context)
+            f.F_Bq_W = SpatialForce(-c * self._I * V[:3], -c * self._m * V[3:])
+        else:
+            f.F_Bq_W = SpatialForce(np.zeros(3), np.zeros(3))
+        output.set_value([f])

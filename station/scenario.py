@@ -22,6 +22,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+import re
 import typing
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,6 +36,9 @@ DEFAULT_SCENARIO_PATH = Path(__file__).with_name("scenarios") / "default.yaml"
 #: the objects the models package ships (docs/interfaces.md)
 KNOWN_OBJECTS = ("duck", "bottle", "doralogo", "box", "cylinder")
 KNOWN_PLANNERS = ("nc", "random")
+
+
+_FLOAT_RE = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
 
 
 class ScenarioError(ValueError):
@@ -73,9 +77,15 @@ class PlantSettings:
     discrete_contact_approximation: Literal["sap", "lagged", "similar"]
     penetration_allowance: float
     stiction_tolerance: float
+    hydroelastic_modulus: float
+    hydroelastic_resolution: float
+    hunt_crossley_dissipation: float
 
     def __post_init__(self):
         _positive("plant.time_step", self.time_step)
+        _positive("plant.hydroelastic_modulus", self.hydroelastic_modulus)
+        _positive("plant.hydroelastic_resolution", self.hydroelastic_resolution)
+        _nonneg("plant.hunt_crossley_dissipation", self.hunt_crossley_dissipation)
         _positive("plant.penetration_allowance", self.penetration_allowance)
         _positive("plant.stiction_tolerance", self.stiction_tolerance)
 
@@ -90,11 +100,13 @@ class ObjectRandomization:
     friction: Range
     mass_scale: Range
     settle_time: float
+    settle_damping: float
 
     def __post_init__(self):
         _nonneg("object.drop_xy_halfwidth", self.drop_xy_halfwidth)
         _positive("object.drop_height", self.drop_height)
         _positive("object.settle_time", self.settle_time)
+        _nonneg("object.settle_damping", self.settle_damping)
         if self.friction.low <= 0:
             raise ScenarioError("object.friction.low must be > 0")
         if self.mass_scale.low <= 0:
@@ -120,7 +132,6 @@ class HandSettings:
     finger_torque_limit: Range
     kp: float
     kd: float
-    rotor_inertia: float
     preshape_open: float
     close_overshoot: float
     close_time: float
@@ -131,7 +142,6 @@ class HandSettings:
             raise ScenarioError("hand.finger_torque_limit.low must be >= 0")
         _positive("hand.kp", self.kp)
         _nonneg("hand.kd", self.kd)
-        _nonneg("hand.rotor_inertia", self.rotor_inertia)
         _nonneg("hand.preshape_open", self.preshape_open)
         _nonneg("hand.close_overshoot", self.close_overshoot)
         _positive("hand.close_time", self.close_time)
@@ -208,13 +218,13 @@ class GraspSelection:
 
     ranking_metric: Literal["expanded_l1", "expanded_linf", "standard_l1", "standard_linf"]
     max_candidates: int
-    min_approach_z: float
+    max_approach_z: float
 
     def __post_init__(self):
         if self.max_candidates < 1:
             raise ScenarioError("selection.max_candidates must be >= 1")
-        if not -1.0 <= self.min_approach_z <= 1.0:
-            raise ScenarioError("selection.min_approach_z must be in [-1, 1]")
+        if not -1.0 <= self.max_approach_z <= 1.0:
+            raise ScenarioError("selection.max_approach_z must be in [-1, 1]")
 
 
 @dataclass(frozen=True)
@@ -224,7 +234,8 @@ class Thresholds:
     slip_distance: float
     slip_angle_deg: float
     loss_distance: float
-    delivery_margin: float
+    delivery_half_x: float
+    delivery_half_y: float
     delivery_max_height: float
     max_speed: float
 
@@ -233,7 +244,8 @@ class Thresholds:
         _positive("thresholds.slip_angle_deg", self.slip_angle_deg)
         if self.loss_distance <= self.slip_distance:
             raise ScenarioError("thresholds.loss_distance must exceed thresholds.slip_distance")
-        _nonneg("thresholds.delivery_margin", self.delivery_margin)
+        _positive("thresholds.delivery_half_x", self.delivery_half_x)
+        _positive("thresholds.delivery_half_y", self.delivery_half_y)
         _positive("thresholds.delivery_max_height", self.delivery_max_height)
         _positive("thresholds.max_speed", self.max_speed)
 
@@ -246,7 +258,6 @@ class Workcell:
     base_y: float
     base_yaw_deg: float
     lifter_height: float
-    home_arm: tuple[float, float, float, float, float, float]
     park_arm: tuple[float, float, float, float, float, float]
 
 
@@ -439,6 +450,8 @@ def _convert_value(tp, value, name: str):
             raise ScenarioError(f"{name}: expected an integer, got {value!r}")
         return value
     if tp is float:
+        if isinstance(value, str) and _FLOAT_RE.fullmatch(value.strip()):
+            value = float(value)  # YAML 1.1 reads "1e6" as a string
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ScenarioError(f"{name}: expected a number, got {value!r}")
         value = float(value)

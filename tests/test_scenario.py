@@ -16,10 +16,10 @@ def test_defaults_load_and_are_frozen():
 
 def test_overrides_parse_yaml_values():
     s = load_scenario(None, ["object_name=box", "planner=random", "plant.time_step=0.003",
-                             "object.friction.low=0.2", "workcell.home_arm=[0, 1, 2, 3, 4, 5]"])
+                             "object.friction.low=0.2", "workcell.park_arm=[0, 1, 2, 3, 4, 5]"])
     assert (s.object_name, s.planner, s.plant.time_step) == ("box", "random", 0.003)
     assert s.object.friction.low == 0.2
-    assert s.workcell.home_arm == (0.0, 1.0, 2.0, 3.0, 4.0, 5.0)
+    assert s.workcell.park_arm == (0.0, 1.0, 2.0, 3.0, 4.0, 5.0)
 
 
 def test_loader_never_shares_state():
@@ -36,7 +36,7 @@ def test_loader_never_shares_state():
     ("plant.time_step=fast", "plant.time_step"),
     ("seed=1.5", "seed"),
     ("plant.contact_model=soft", "plant.contact_model"),
-    ("workcell.home_arm=[1, 2]", "workcell.home_arm"),
+    ("workcell.park_arm=[1, 2]", "workcell.park_arm"),
     ("object.friction=3", "object.friction"),
     ("planner=grasp_it", "planner"),
     ("plant.time_step=-1", "plant.time_step"),

@@ -10,18 +10,20 @@ grasp_db: null             # a grasp database file; null = the user cache (plann
 
 plant:
   time_step: 0.002                       # s, discrete MultibodyPlant step
-  contact_model: point                   # point | hydroelastic_with_fallback | hydroelastic
+  contact_model: hydroelastic_with_fallback  # point | hydroelastic_with_fallback | hydroelastic (point contact lets a resting box chatter: one point per pair)
   discrete_contact_approximation: lagged # SAP family: sap | lagged | similar
   penetration_allowance: 0.001           # m, sets point-contact stiffness for bodies without compliance
   stiction_tolerance: 0.0001             # m/s, regularized-friction slip speed
+  hydroelastic_modulus: 5.0e+6           # Pa, compliant hydroelastic modulus of object and hand (hydroelastic models only)
+  hydroelastic_resolution: 0.01          # m, resolution hint for tessellated compliant / rigid geometry
+  hunt_crossley_dissipation: 5.0         # s/m, contact dissipation of object, hand, bin, tray, floor (hydroelastic models only)
 
 workcell:
   base_x: 0.0              # m, base position in world while picking (fixed)
   base_y: 0.0              # m
   base_yaw_deg: 0.0        # deg
-  lifter_height: 0.0       # m, lifter joint value at start (IK may move it)
-  home_arm: [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]   # rad, arm pose at start (hand above the bin)
-  park_arm: [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]   # rad, arm pose while the object settles
+  lifter_height: 0.30      # m, lifter joint value at start (IK may move it)
+  park_arm: [3.14159, -1.9, -1.6, -1.2, 1.5708, 0.0]   # rad, arm pose while the object settles and where a trial starts (palm 0.57 m above the bin, looking down)
 
 object:
   drop_xy_halfwidth: 0.04    # m, drop point uniform in a square of this half-width about the bin centre
@@ -30,6 +32,7 @@ object:
   friction: {low: 0.5, high: 0.7}     # Coulomb friction coefficient object-finger (static = dynamic)
   mass_scale: {low: 0.9, high: 1.1}   # object mass = nominal mass x this draw
   settle_time: 1.0           # s simulated after the drop, robot parked
+  settle_damping: 20.0       # 1/s, viscous settling aid on the object during the settle phase only (0 = off)
 
 perception:
   position_noise_std: 0.002      # m, per-axis Gaussian noise of the perceived position
@@ -39,8 +42,7 @@ hand:
   finger_torque_limit: {low: 0.3, high: 0.3}  # N m, per finger joint: the PD output is clipped at +-this
   kp: 2.0                 # N m/rad, finger joint PD stiffness
   kd: 0.02                # N m s/rad, finger joint PD damping
-  rotor_inertia: 0.0005   # kg m^2, reflected rotor inertia of each finger motor
-  preshape_open: 0.35     # rad, fingers opened by this much from the grasp's q_hand during approach
+  preshape_open: 0.0      # rad, approach pre-shape = the database's q_open opened by this much more
   close_overshoot: 0.6    # rad, closing target = q_hand + this (so the torque limit, not the target, sets the force)
   close_time: 0.5         # s allowed for closing before lifting
   open_time: 0.5          # s allowed for opening at the tray
@@ -58,28 +60,29 @@ trajectory:
   max_acceleration: 4.0     # rad/s^2 (m/s^2 for the lifter), ruckig acceleration limit per joint
   max_jerk: 40.0            # rad/s^3 (m/s^3), ruckig jerk limit per joint
   approach_distance: 0.08   # m, pregrasp stand-off along the hand's approach axis (straight-line approach)
-  lift_height: 0.15         # m, straight-up lift after closing
+  lift_height: 0.20         # m, straight-up lift after closing (bin walls are 0.15 m high)
   drop_height: 0.12         # m, height of the object above the tray floor at release
   cartesian_steps: 12       # IK samples along a straight approach / lift segment
   sample_dt: 0.01           # s, sampling of ruckig trajectories into a PiecewisePolynomial
   hold_time: 0.3            # s, pause after the hand stops at the tray before opening
 
 ik:
-  num_seeds: 6                    # random restarts besides the current configuration
-  position_tolerance: 0.001       # m, box tolerance of the hand position
-  orientation_tolerance_deg: 0.5  # deg
+  num_seeds: 2                    # random restarts besides the current configuration
+  position_tolerance: 0.0005      # m, half-width of the box around the palm's target position (|error| <= 0.87 mm)
+  orientation_tolerance_deg: 0.25 # deg, max rotation error of the palm
   min_distance: 0.005             # m, minimum distance robot-environment (fingers vs object filtered)
   influence_distance: 0.03        # m
 
 selection:
-  ranking_metric: expanded_linf   # same rule for both planners: NC (expanded-cone) L-infinity epsilon, best first
+  ranking_metric: expanded_l1     # ONE rule for both planners: NC (expanded-cone) Ferrari-Canny L1 epsilon, best first
   max_candidates: 25              # best-ranked grasps tried for feasibility before giving up
-  min_approach_z: -0.2            # discard grasps whose approach axis points up more than this (z-component in world)
+  max_approach_z: 0.3             # keep grasps whose approach axis (palm +z) has world z-component <= this (-0.9 = top grasps only)
 
 thresholds:
   slip_distance: 0.01        # m, object displacement in the hand frame beyond which a delivery is "with sliding"
   slip_angle_deg: 10.0       # deg, rotation in the hand frame beyond which a delivery is "with sliding"
   loss_distance: 0.05        # m, displacement in the hand frame at which the object counts as lost
-  delivery_margin: 0.0       # m, the object's position must lie inside the tray's inner footprint shrunk by this
+  delivery_half_x: 0.15      # m, delivered = object origin within +-this along the tray frame's x (inner floor 0.30 m, models/workcell/tray.sdf)
+  delivery_half_y: 0.125     # m, ... and within +-this along its y (inner floor 0.25 m)
   delivery_max_height: 0.15  # m, ... and below this height above the tray floor
   max_speed: 20.0            # m/s, any body faster than this (or NaN) = diverged simulation -> error

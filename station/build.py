@@ -1,0 +1,320 @@
+"""The station diagram: plant + scene graph, workcell, robot, object, drivers, sensors.
+
+``MakeStation(scenario, meshcat=None)`` returns a Drake ``Diagram`` with a
+discrete MultibodyPlant (SAP family, ``scenario.plant``), the workcell and
+robot from the models' directives, the scenario's object (collision = convex
+pieces declared convex), drivers and sensors, and (when given) a Meshcat
+visualizer with contact forces.
+
+Exported ports (stable names, see :data:`INPUT_PORTS`, :data:`OUTPUT_PORTS`):
+
+inputs
+    ``base_desired_state``   (2 n_b)  desired [q; v] of the mobile base joints (held by PD)
+    ``lifter_desired_state`` (2)      desired [q; v] of the lifter (plant PD + gravity compensation)
+    ``ur5_desired_state``    (12)     desired [q; v] of the UR5 (plant PD + gravity compensation)
+    ``hand_desired_state``   (18)     desired [q; v] of the 9 hand joints (torque-limited PD)
+    ``hand_torque_limit``    (9)      N m, per hand joint clip of the PD output (>= 0)
+    ``settle_damping``       (1)      1/s, viscous settling aid on the object (0 = off; settle phase only)
+outputs
+    ``joint_positions``      (n_j)    rad / m, every robot joint, order :func:`joint_position_names`
+    ``joint_velocities``     (n_j)    rad/s, m/s, same order
+    ``tactile_normal``       (9)      N, per flange (finger1_flange1 .. finger3_flange3)
+    ``tactile_tangential``   (9)      N, per flange
+    ``object_pose``          (7)      true pose of the object [qw, qx, qy, qz, x, y, z] in W
+    ``object_velocity``      (6)      [w; v] of the object in W
+    ``plant_state``, ``contact_results``, ``body_poses``, ``query_object``
+        pass-throughs of the plant / scene graph for the task and diagnostics.
+
+Subsystems are named (``plant``, ``scene_graph``, ``hand_driver``, ``tactile``,
+``gravity_compensation``, ...) so the task can reach them with
+``diagram.GetSubsystemByName``.
+"""
+from __future__ import annotations
+
+import numpy as np
+from pydrake.geometry import (AddCompliantHydroelasticProperties, AddRigidHydroelasticProperties, Meshcat,
+                              MeshcatVisualizer, MeshcatVisualizerParams, ProximityProperties, Role, RoleAssign)
+from pydrake.multibody.parsing import LoadModelDirectives, Parser, ProcessModelDirectives
+from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.multibody.tree import PdControllerGains
+from pydrake.systems.controllers import InverseDynamics, PidController
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Adder, MatrixGain
+
+import models
+import models.objects
+from station.command import SettleDamper
+from station.drivers import HandDriver, actuation_embedding, actuator_selection
+from station.scenario import Scenario
+from station.sensors import TactileSensor
+
+INPUT_PORTS = ("base_desired_state", "lifter_desired_state", "ur5_desired_state",
+               "hand_desired_state", "hand_torque_limit", "settle_damping")
+OUTPUT_PORTS = ("joint_positions", "joint_velocities", "tactile_normal", "tactile_tangential",
+                "object_pose", "object_velocity", "plant_state", "contact_results", "body_poses",
+                "query_object")
+
+ROBOT_INSTANCES = ("mobile_base", "lifter", "ur5", "dora_hand")
+UR5_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
+              "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")
+NUM_FINGERS = 3
+NUM_FLANGES = 3
+HAND_JOINTS = tuple(f"finger{i}_joint{j}" for i in range(1, NUM_FINGERS + 1)
+                    for j in range(1, NUM_FLANGES + 1))
+FLANGES = tuple(f"finger{i}_flange{j}" for i in range(1, NUM_FINGERS + 1)
+                for j in range(1, NUM_FLANGES + 1))
+
+
+def plant_config(scenario: Scenario) -> MultibodyPlantConfig:
+    """The ``MultibodyPlantConfig`` of ``scenario.plant``."""
+    p = scenario.plant
+    return MultibodyPlantConfig(
+        time_step=p.time_step,
+        contact_model=p.contact_model,
+        discrete_contact_approximation=p.discrete_contact_approximation,
+        penetration_allowance=p.penetration_allowance,
+        stiction_tolerance=p.stiction_tolerance,
+    )
+
+
+def add_models(plant, scenario: Scenario):
+    """Parse workcell, robot and the scenario's object into ``plant`` (not finalized).
+
+    Returns
+    -------
+    ModelInstanceIndex
+        The object's model instance.
+    """
+    parser = Parser(plant)
+    models.register_package(parser)
+    for path in (models.workcell_directives_path(), models.robot_directives_path()):
+        ProcessModelDirectives(LoadModelDirectives(str(path)), plant, parser)
+    (obj,) = parser.AddModels(str(models.objects.sdf_path(scenario.object_name)))
+    return obj
+
+
+def configure_contact(plant, scene_graph, scenario: Scenario, obj) -> None:
+    """Give the contacts that matter hydroelastic properties (unless ``contact_model=point``).
+
+    The object's convex pieces are rigid (their surface triangles meet a
+    compliant partner, which keeps the contact surfaces cheap); the hand (palm,
+    flanges: rubber-covered), bin, tray and floor (boxes) are compliant with
+    ``plant.hydroelastic_modulus``. Every other pair falls back to point contact
+    (``hydroelastic_with_fallback``). Hunt-Crossley dissipation
+    ``plant.hunt_crossley_dissipation`` is set on all of them. Call before
+    ``Finalize``.
+    """
+    p = scenario.plant
+    if p.contact_model == "point":
+        return
+    inspector = scene_graph.model_inspector()
+    source = plant.get_source_id()
+
+    def update(instance, compliant: bool):
+        for bi in plant.GetBodyIndices(instance):
+            for gid in plant.GetCollisionGeometriesForBody(plant.get_body(bi)):
+                props = ProximityProperties(inspector.GetProximityProperties(gid))
+                if compliant:
+                    AddCompliantHydroelasticProperties(p.hydroelastic_resolution, p.hydroelastic_modulus, props)
+                else:
+                    AddRigidHydroelasticProperties(p.hydroelastic_resolution, props)
+                if props.HasProperty("material", "hunt_crossley_dissipation"):
+                    props.UpdateProperty("material", "hunt_crossley_dissipation", p.hunt_crossley_dissipation)
+                else:
+                    props.AddProperty("material", "hunt_crossley_dissipation", p.hunt_crossley_dissipation)
+                scene_graph.AssignRole(source, gid, props, RoleAssign.kReplace)
+
+    update(obj, False)
+    update(plant.GetModelInstanceByName("dora_hand"), True)
+    for name in ("bin", "tray", "floor"):
+        update(plant.GetModelInstanceByName(name), True)
+
+
+def joint_position_names(plant) -> list[str]:
+    """Names of the entries of ``joint_positions``: ``instance/joint[/dof]`` per robot dof."""
+    names = []
+    for joint in _robot_joints(plant):
+        inst = plant.GetModelInstanceName(joint.model_instance())
+        if joint.num_positions() == 1:
+            names.append(f"{inst}/{joint.name()}")
+        else:
+            names.extend(f"{inst}/{joint.name()}/{k}" for k in range(joint.num_positions()))
+    return names
+
+
+def _robot_joints(plant) -> list:
+    joints = []
+    for inst_name in ROBOT_INSTANCES:
+        inst = plant.GetModelInstanceByName(inst_name)
+        for ji in plant.GetJointIndices(inst):
+            joint = plant.get_joint(ji)
+            if joint.num_positions() > 0:
+                joints.append(joint)
+    return joints
+
+
+def _selection(rows: list[int], ncols: int) -> np.ndarray:
+    S = np.zeros((len(rows), ncols))
+    S[np.arange(len(rows)), rows] = 1.0
+    return S
+
+
+def _instance_order(plant, instance, what: str) -> np.ndarray:
+    """Full-vector indices of an instance's positions or velocities, in instance order."""
+    if what == "q":
+        return plant.GetPositionsFromArray(instance, np.arange(plant.num_positions(), dtype=float)).astype(int)
+    return plant.GetVelocitiesFromArray(instance, np.arange(plant.num_velocities(), dtype=float)).astype(int)
+
+
+def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None):
+    """Build the station diagram for ``scenario`` (see the module docstring for ports).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    meshcat : pydrake.geometry.Meshcat, optional
+        Adds a MeshcatVisualizer (illustration) and a ContactVisualizer.
+
+    Returns
+    -------
+    Diagram
+    """
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(plant_config(scenario), builder)
+    plant.set_name("plant")
+    scene_graph.set_name("scene_graph")
+    obj = add_models(plant, scenario)
+    configure_contact(plant, scene_graph, scenario, obj)
+
+    ur5 = plant.GetModelInstanceByName("ur5")
+    lifter = plant.GetModelInstanceByName("lifter")
+    base = plant.GetModelInstanceByName("mobile_base")
+    hand = plant.GetModelInstanceByName("dora_hand")
+
+    arm_cfg = scenario.arm
+    for inst, kp, kd in ((ur5, arm_cfg.kp, arm_cfg.kd), (lifter, arm_cfg.lifter_kp, arm_cfg.lifter_kd),
+                         (base, arm_cfg.base_kp, arm_cfg.base_kd)):
+        for ai in plant.GetJointActuatorIndices(inst):
+            plant.get_joint_actuator(ai).set_controller_gains(PdControllerGains(p=kp, d=kd))
+    plant.Finalize()
+
+    nq, nv, nu = plant.num_positions(), plant.num_velocities(), plant.num_actuators()
+
+    # ---- arm + lifter (+ actuated base): plant-level PD on the desired-state ports
+    for inst, name in ((ur5, "ur5_desired_state"), (lifter, "lifter_desired_state")):
+        builder.ExportInput(plant.get_desired_state_input_port(inst), name)
+
+    # ---- mobile base: plant PD if actuated, else PD as applied generalized force
+    base_q = _instance_order(plant, base, "q")
+    base_v = _instance_order(plant, base, "v")
+    if plant.num_actuated_dofs(base) == len(base_v) and len(base_v) > 0:
+        builder.ExportInput(plant.get_desired_state_input_port(base), "base_desired_state")
+        applied = None
+    else:
+        n_b = len(base_v)
+        base_pid = builder.AddNamedSystem("base_pd", PidController(
+            kp=np.full(n_b, arm_cfg.base_kp), ki=np.zeros(n_b), kd=np.full(n_b, arm_cfg.base_kd)))
+        builder.Connect(plant.get_state_output_port(base), base_pid.get_input_port_estimated_state())
+        builder.ExportInput(base_pid.get_input_port_desired_state(), "base_desired_state")
+        embed = np.zeros((nv, n_b))
+        embed[base_v, np.arange(n_b)] = 1.0
+        applied = builder.AddNamedSystem("base_force", MatrixGain(embed))
+        builder.Connect(base_pid.get_output_port_control(), applied.get_input_port())
+        builder.Connect(applied.get_output_port(), plant.get_applied_generalized_force_input_port())
+
+    # ---- gravity compensation of arm + lifter (feed-forward actuation)
+    gravity = builder.AddNamedSystem("gravity_compensation", InverseDynamics(
+        plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation))
+    builder.Connect(plant.get_state_output_port(), gravity.get_input_port_estimated_state())
+    grav_to_u = builder.AddNamedSystem("gravity_to_actuation",
+                                       MatrixGain(actuator_selection(plant, [ur5, lifter])))
+    builder.Connect(gravity.get_output_port_generalized_force(), grav_to_u.get_input_port())
+
+    # ---- hand: torque-limited PD in the hand's position order
+    hand_q = _instance_order(plant, hand, "q")
+    hand_v = _instance_order(plant, hand, "v")
+    n_h = len(hand_q)
+    expected = [plant.GetJointByName(n, hand).position_start() for n in HAND_JOINTS]
+    if list(hand_q) != sorted(expected) or n_h != len(HAND_JOINTS):
+        raise RuntimeError("hand joints are not the documented finger{i}_joint{j} set")
+    hand_driver = builder.AddNamedSystem("hand_driver", HandDriver(n_h, scenario.hand.kp, scenario.hand.kd))
+    # reorder: driver works in HAND_JOINTS order
+    perm_q = [list(hand_q).index(i) for i in expected]
+    perm_v = [list(hand_v).index(plant.GetJointByName(n, hand).velocity_start()) for n in HAND_JOINTS]
+    P_state = np.zeros((2 * n_h, 2 * n_h))
+    P_state[np.arange(n_h), perm_q] = 1.0
+    P_state[n_h + np.arange(n_h), n_h + np.array(perm_v)] = 1.0
+    hand_state = builder.AddNamedSystem("hand_state_reorder", MatrixGain(P_state))
+    builder.Connect(plant.get_state_output_port(hand), hand_state.get_input_port())
+    builder.Connect(hand_state.get_output_port(), hand_driver.GetInputPort("hand_state"))
+    builder.ExportInput(hand_driver.GetInputPort("hand_desired_state"), "hand_desired_state")
+    builder.ExportInput(hand_driver.GetInputPort("torque_limit"), "hand_torque_limit")
+    # torque (HAND_JOINTS order) -> full actuation vector
+    E = np.zeros((nu, n_h))
+    for k, name in enumerate(HAND_JOINTS):
+        joint = plant.GetJointByName(name, hand)
+        actuators = [plant.get_joint_actuator(ai) for ai in plant.GetJointActuatorIndices(hand)
+                     if plant.get_joint_actuator(ai).joint().index() == joint.index()]
+        if len(actuators) != 1:
+            raise RuntimeError(f"hand joint {name} needs exactly one actuator")
+        E[actuators[0].input_start(), k] = 1.0
+    hand_to_u = builder.AddNamedSystem("hand_to_actuation", MatrixGain(E))
+    builder.Connect(hand_driver.get_output_port(), hand_to_u.get_input_port())
+
+    actuation = builder.AddNamedSystem("actuation_sum", Adder(2, nu))
+    builder.Connect(grav_to_u.get_output_port(), actuation.get_input_port(0))
+    builder.Connect(hand_to_u.get_output_port(), actuation.get_input_port(1))
+    builder.Connect(actuation.get_output_port(), plant.get_actuation_input_port())
+
+    # ---- sensors
+    joints = _robot_joints(plant)
+    q_rows = [j.position_start() + k for j in joints for k in range(j.num_positions())]
+    v_rows = [j.velocity_start() + k for j in joints for k in range(j.num_velocities())]
+    qsel = builder.AddNamedSystem("joint_angle_sensor", MatrixGain(_selection(q_rows, nq + nv)))
+    vsel = builder.AddNamedSystem("joint_velocity_sensor",
+                                  MatrixGain(_selection([nq + r for r in v_rows], nq + nv)))
+    for sel, name in ((qsel, "joint_positions"), (vsel, "joint_velocities")):
+        builder.Connect(plant.get_state_output_port(), sel.get_input_port())
+        builder.ExportOutput(sel.get_output_port(), name)
+
+    flange_bodies = [plant.GetBodyByName(f, hand).index() for f in FLANGES]
+    tactile = builder.AddNamedSystem("tactile", TactileSensor(plant, flange_bodies,
+                                                              scene_graph.model_inspector()))
+    builder.Connect(plant.get_contact_results_output_port(), tactile.get_input_port(0))
+    builder.ExportOutput(tactile.GetOutputPort("tactile_normal"), "tactile_normal")
+    builder.ExportOutput(tactile.GetOutputPort("tactile_tangential"), "tactile_tangential")
+
+    n_obj = plant.num_positions(obj)
+    if n_obj != 7:
+        raise RuntimeError(f"the object must be one free body (7 positions), has {n_obj}")
+    obj_pose = builder.AddNamedSystem("object_pose_sensor", MatrixGain(
+        np.hstack([np.eye(7), np.zeros((7, 6))])))
+    obj_vel = builder.AddNamedSystem("object_velocity_sensor", MatrixGain(
+        np.hstack([np.zeros((6, 7)), np.eye(6)])))
+    for sel, name in ((obj_pose, "object_pose"), (obj_vel, "object_velocity")):
+        builder.Connect(plant.get_state_output_port(obj), sel.get_input_port())
+        builder.ExportOutput(sel.get_output_port(), name)
+
+    props = plant.get_body(plant.GetBodyIndices(obj)[0]).default_spatial_inertia()
+    damper = builder.AddNamedSystem("settle_damper", SettleDamper(
+        plant.GetBodyIndices(obj)[0], props.get_mass(),
+        float(np.mean(np.linalg.eigvalsh(props.CalcRotationalInertia().CopyToFullMatrix3())))))
+    builder.Connect(obj_vel.get_output_port(), damper.GetInputPort("object_velocity"))
+    builder.ExportInput(damper.GetInputPort("settle_damping"), "settle_damping")
+    builder.Connect(damper.get_output_port(), plant.get_applied_spatial_force_input_port())
+
+    builder.ExportOutput(plant.get_state_output_port(), "plant_state")
+    builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
+    builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
+    builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
+
+    if meshcat is not None:
+        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat,
+                                       MeshcatVisualizerParams(role=Role.kIllustration))
+        ContactVisualizer.AddToBuilder(builder, plant, meshcat,
+                                       ContactVisualizerParams(newtons_per_meter=200.0))
+
+    diagram = builder.Build()
+    diagram.set_name("ncgrasp_station")
+    return diagram

@@ -1,0 +1,389 @@
+"""The pick-and-place task: grasp candidates in world, IK, trajectories, timeline.
+
+Given the perceived object pose ``X_WO`` and a grasp database (poses ``X_OH``
+of the hand's ``palm`` frame H in the object frame O), :class:`PickPlanner`
+
+1. ranks the database's grasps by ONE rule for every planner
+   (``scenario.selection.ranking_metric``, default the expanded-cone (NC)
+   L-infinity epsilon), best first, dropping grasps that approach from below
+   (approach axis z-component in W above ``selection.max_approach_z``);
+2. for each candidate in order, solves collision-aware IK (lifter + arm, base
+   fixed) for the grasp, pregrasp (backed off along the approach axis), lift
+   (straight up) and drop (object's centre of mass above the tray) poses, and
+   builds ruckig trajectories: start -> pregrasp (joint space), pregrasp ->
+   grasp and grasp -> lift (straight Cartesian lines, IK-sampled), lift -> drop
+   (joint space); every trajectory is collision-checked on its samples (the
+   object follows the hand after the grasp);
+3. returns the first feasible :class:`PickPlan`, or ``None`` (the trial is then
+   ``fail_motion_planning``).
+
+In the planner's IK context the whole hand is filtered against the object
+(the fingers touch it on purpose); arm, lifter, base, bin, tray and floor are
+checked, and after the grasp the object (moved with the hand) is checked
+against the workcell and the arm.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Optional, Sequence
+
+import numpy as np
+from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+
+from planning.ik import ArmIk, IkConfig
+from planning.trajectory import (JointLimits, JointTrajectory, TrajectoryError, concatenate, path_segment,
+                                 ruckig_segment)
+from station.scenario import Scenario
+
+#: ranking rules: name -> function of a GraspRecord (explicit table, no getattr-by-string)
+RANKING: dict[str, Callable] = {
+    "expanded_linf": lambda rec: rec.expanded.ferrari_canny_linf,
+    "expanded_l1": lambda rec: rec.expanded.ferrari_canny_l1,
+    "standard_linf": lambda rec: rec.standard.ferrari_canny_linf,
+    "standard_l1": lambda rec: rec.standard.ferrari_canny_l1,
+}
+
+
+@dataclass(frozen=True)
+class GraspCandidate:
+    """One database grasp expressed in the world.
+
+    Attributes
+    ----------
+    grasp_id : int
+        Index of the record in the database.
+    X_WH : RigidTransform
+        Palm pose in W for the perceived object pose.
+    X_OH : RigidTransform
+        Palm pose in O (from the database).
+    q_hand : (9,) float
+        Hand joint angles at contact (HAND_JOINTS order).
+    q_open : (9,) float
+        The database's pre-shape for the approach (HAND_JOINTS order).
+    score : float
+        Value of the ranking metric.
+    metrics : dict
+        The record's standard and expanded metrics (JSON-friendly).
+    """
+
+    grasp_id: int
+    X_WH: RigidTransform
+    X_OH: RigidTransform
+    q_hand: np.ndarray
+    q_open: np.ndarray
+    score: float
+    metrics: dict
+
+
+@dataclass
+class PickPlan:
+    """A feasible pick: configurations and the timed joint trajectories (active joints)."""
+
+    candidate: GraspCandidate
+    q_pregrasp: np.ndarray
+    q_grasp: np.ndarray
+    q_lift: np.ndarray
+    q_drop: np.ndarray
+    to_pregrasp: JointTrajectory
+    approach: JointTrajectory
+    lift: JointTrajectory
+    transport: JointTrajectory
+    tried: int = 0
+    rejections: dict = field(default_factory=dict)
+
+
+def _quality_dict(q) -> dict:
+    return {"ferrari_canny_l1": float(q.ferrari_canny_l1), "ferrari_canny_linf": float(q.ferrari_canny_linf),
+            "gws_volume": float(q.gws_volume), "force_closure": bool(q.force_closure),
+            "status": str(q.status.value)}
+
+
+def rank_candidates(database, X_WO: RigidTransform, scenario: Scenario) -> list[GraspCandidate]:
+    """The database's grasps in W, best first by the scenario's ranking metric.
+
+    Ties are broken by the record id, so the order is deterministic. Grasps
+    with a non-positive or non-finite score (not in force closure) are dropped.
+    """
+    from station.build import HAND_JOINTS
+
+    names = tuple(database.header.joint_names)
+    if names != HAND_JOINTS:
+        raise ValueError(f"grasp database joint order {names} differs from the station's {HAND_JOINTS}")
+    score_of = RANKING[scenario.selection.ranking_metric]
+    rows = []
+    for rec in database.grasps:
+        i = int(rec.id)
+        X_OH = RigidTransform(np.asarray(rec.X_OH, dtype=float))
+        X_WH = X_WO.multiply(X_OH)
+        approach_W = X_WH.rotation().matrix()[:, 2]
+        if approach_W[2] > scenario.selection.max_approach_z:
+            continue
+        score = float(score_of(rec))
+        if not math.isfinite(score) or score <= 0.0:
+            continue
+        rows.append((-score, i, rec, X_OH, X_WH))
+    rows.sort(key=lambda r: (r[0], r[1]))
+    out = []
+    for neg, i, rec, X_OH, X_WH in rows[: scenario.selection.max_candidates]:
+        out.append(GraspCandidate(
+            grasp_id=i, X_WH=X_WH, X_OH=X_OH, q_hand=np.asarray(rec.q_hand, dtype=float).copy(),
+            q_open=np.asarray(rec.q_open, dtype=float).copy(), score=-neg,
+            metrics={"standard": _quality_dict(rec.standard), "expanded": _quality_dict(rec.expanded)}))
+    return out
+
+
+def preshape(q_open: np.ndarray, open_by: float, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Hand pre-shape: the database's open pose, opened by ``open_by`` rad more, within limits."""
+    return np.clip(np.asarray(q_open) - open_by, lower, upper)
+
+
+def close_target(q_hand: np.ndarray, overshoot: float, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Closing target beyond contact, so the torque limit (not the target) sets the force."""
+    return np.clip(np.asarray(q_hand) + overshoot, lower, upper)
+
+
+class PickPlanner:
+    """IK + trajectories for one station (reused across trials).
+
+    Parameters
+    ----------
+    plant : MultibodyPlant
+        The station's plant.
+    context : Context
+        A plant context of the station's diagram dedicated to planning (its
+        scene graph filters hand vs object; inactive joints are locked here).
+    scene_graph_context : Context
+        The scene graph's context within the same diagram context.
+    scene_graph : SceneGraph
+    scenario : Scenario
+    """
+
+    def __init__(self, plant, context, scene_graph, scene_graph_context, scenario: Scenario):
+        self._plant = plant
+        self._ctx = context
+        self._scenario = scenario
+        self._lifter = plant.GetModelInstanceByName("lifter")
+        self._ur5 = plant.GetModelInstanceByName("ur5")
+        self._hand = plant.GetModelInstanceByName("dora_hand")
+        from station.build import HAND_JOINTS, UR5_JOINTS
+
+        joints = [plant.GetJointByName("lifter_joint", self._lifter)]
+        joints += [plant.GetJointByName(n, self._ur5) for n in UR5_JOINTS]
+        self._hand_joints = [plant.GetJointByName(n, self._hand) for n in HAND_JOINTS]
+        self.hand_lower = np.array([j.position_lower_limits()[0] for j in self._hand_joints])
+        self.hand_upper = np.array([j.position_upper_limits()[0] for j in self._hand_joints])
+        ik_cfg = scenario.ik
+        self._ik = ArmIk(plant, joints, plant.GetFrameByName("palm", self._hand),
+                         IkConfig(position_tolerance=ik_cfg.position_tolerance,
+                                  orientation_tolerance=math.radians(ik_cfg.orientation_tolerance_deg),
+                                  min_distance=ik_cfg.min_distance,
+                                  influence_distance=ik_cfg.influence_distance,
+                                  num_seeds=ik_cfg.num_seeds),
+                         reach_origin_frame=plant.GetFrameByName("shoulder_link", self._ur5),
+                         reach=1.05)
+        self._ik.lock_inactive(context)
+        self.active_joints = joints
+        self.last_line_failure = ""
+
+        self._palm = plant.GetFrameByName("palm", self._hand)
+        # object: the one free body that is not part of the robot
+        self._obj_body = None
+        for i in range(plant.num_bodies()):
+            body = plant.get_body(_body_index(i))
+            if body.is_floating_base_body() and plant.GetModelInstanceName(body.model_instance()) not in (
+                    "mobile_base", "lifter", "ur5", "dora_hand"):
+                self._obj_body = body
+        if self._obj_body is None:
+            raise RuntimeError("the station has no floating object")
+        hand_geoms = GeometrySet()
+        for bi in plant.GetBodyIndices(self._hand):
+            for gid in plant.GetCollisionGeometriesForBody(plant.get_body(bi)):
+                hand_geoms.Add(gid)
+        self._obj_geoms = set(plant.GetCollisionGeometriesForBody(self._obj_body))
+        obj_set = GeometrySet(list(self._obj_geoms))
+        self._bin_geoms = [gid for bi in plant.GetBodyIndices(plant.GetModelInstanceByName("bin"))
+                           for gid in plant.GetCollisionGeometriesForBody(plant.get_body(bi))]
+        # hand-object: intended contacts; object-bin: the object rests (slightly
+        # penetrating, compliant contact) on the bin floor. Object-bin clearance is
+        # checked explicitly on the lift and transport samples instead.
+        manager = scene_graph.collision_filter_manager(scene_graph_context)
+        manager.Apply(CollisionFilterDeclaration().ExcludeBetween(hand_geoms, obj_set))
+        manager.Apply(CollisionFilterDeclaration().ExcludeBetween(obj_set, GeometrySet(self._bin_geoms)))
+        t = scenario.trajectory
+        vmax = np.array([j.velocity_upper_limits()[0] for j in joints]) * t.velocity_scale
+        self.limits = JointLimits(vmax, np.full(len(joints), t.max_acceleration),
+                                  np.full(len(joints), t.max_jerk),
+                                  [j.position_lower_limits()[0] for j in joints],
+                                  [j.position_upper_limits()[0] for j in joints])
+
+    # ------------------------------------------------------------------ utils
+    def _set(self, q_active: np.ndarray, q_hand: np.ndarray, X_WO: Optional[RigidTransform]):
+        q = self._plant.GetPositions(self._ctx)
+        q[self._ik.active_position_indices] = q_active
+        self._plant.SetPositions(self._ctx, q)
+        for j, v in zip(self._hand_joints, q_hand):
+            j.set_angle(self._ctx, float(v))
+        if X_WO is not None:
+            self._plant.SetFreeBodyPose(self._ctx, self._obj_body, X_WO)
+
+    def _clearance(self, ignore_object: bool = False) -> float:
+        query = self._plant.get_geometry_query_input_port().Eval(self._ctx)
+        d = math.inf
+        for pair in query.ComputeSignedDistancePairwiseClosestPoints(self._scenario.ik.influence_distance):
+            if ignore_object and (pair.id_A in self._obj_geoms or pair.id_B in self._obj_geoms):
+                continue
+            d = min(d, pair.distance)
+        return d
+
+    def _object_bin_clearance(self) -> float:
+        query = self._plant.get_geometry_query_input_port().Eval(self._ctx)
+        return min(query.ComputeSignedDistancePairClosestPoints(a, b).distance
+                   for a in self._obj_geoms for b in self._bin_geoms)
+
+    def _trajectory_clear(self, traj: JointTrajectory, q_hand, X_HO: Optional[RigidTransform],
+                          X_WO: RigidTransform, stride_s: float = 0.05,
+                          object_bin_min: Optional[float] = None) -> bool:
+        """Every ~stride_s sample keeps clearance >= 0 (object in hand when X_HO is given;
+        then also object-bin clearance >= ``object_bin_min`` when given)."""
+        step = max(1, int(round(stride_s / max(traj.times[1] - traj.times[0], 1e-9))))
+        idx = list(range(0, len(traj.times), step)) + [len(traj.times) - 1]
+        for i in idx:
+            self._set(traj.q[i], q_hand, X_WO)
+            if X_HO is not None:
+                X_WH = self._palm.CalcPoseInWorld(self._ctx)
+                self._plant.SetFreeBodyPose(self._ctx, self._obj_body, X_WH.multiply(X_HO))
+            if self._clearance() < 0.0:
+                return False
+            if object_bin_min is not None and self._object_bin_clearance() < object_bin_min:
+                return False
+        return True
+
+    def _line(self, q_from, X_from: RigidTransform, X_to: RigidTransform, q_hand, X_WO, X_HO, rng):
+        """IK samples of the straight palm motion X_from -> X_to (same orientation)."""
+        n = self._scenario.trajectory.cartesian_steps
+        qs = [np.asarray(q_from, dtype=float)]
+        for s in np.linspace(0.0, 1.0, n)[1:]:
+            p = (1 - s) * X_from.translation() + s * X_to.translation()
+            self._set(qs[-1], q_hand, X_WO)
+            if X_HO is not None:  # object moves with the hand
+                self._plant.SetFreeBodyPose(self._ctx, self._obj_body,
+                                            RigidTransform(X_from.rotation(), p).multiply(X_HO))
+            res = self._ik.solve(self._ctx, RigidTransform(X_to.rotation(), p), qs[-1], rng, collision=False)
+            if not res.ok:
+                self.last_line_failure = "ik"
+                return None
+            if np.max(np.abs(res.q_active - qs[-1])) > 0.5:
+                self.last_line_failure = "jump"
+                return None
+            qs.append(res.q_active)
+        return np.array(qs)
+
+    # ------------------------------------------------------------------- main
+    def plan(self, q_start: np.ndarray, X_WO: RigidTransform, candidates: Sequence[GraspCandidate],
+             X_WT: RigidTransform, p_OCm: np.ndarray, rng: np.random.Generator) -> tuple[Optional[PickPlan], dict]:
+        """The first feasible pick among ``candidates`` (in order), and rejection counts.
+
+        Parameters
+        ----------
+        q_start : (7,) float
+            Current lifter + arm positions.
+        X_WO : RigidTransform
+            Perceived object pose.
+        candidates : sequence of GraspCandidate
+        X_WT : RigidTransform
+            Tray frame (centre of its inner floor) in W.
+        p_OCm : (3,) float
+            Object centre of mass in O.
+        rng : numpy.random.Generator
+        """
+        t = self._scenario.trajectory
+        hs = self._scenario.hand
+        rejections: dict[str, int] = {}
+
+        def reject(why):
+            rejections[why] = rejections.get(why, 0) + 1
+
+        shoulder = self._plant.GetFrameByName("shoulder_link", self._ur5)
+        for k, cand in enumerate(candidates):
+            q_pre_hand = preshape(cand.q_open, hs.preshape_open, self.hand_lower, self.hand_upper)
+            X_HO = cand.X_OH.inverse()
+            X_WH = cand.X_WH
+            self._set(q_start, q_pre_hand, X_WO)
+            res = self._ik.solve(self._ctx, X_WH, q_start, rng)
+            if not res.ok:
+                reject(f"grasp_ik_{res.status.value}")
+                continue
+            q_grasp = res.q_active
+            approach = X_WH.rotation().matrix()[:, 2]
+            X_pre = RigidTransform(X_WH.rotation(), X_WH.translation() - t.approach_distance * approach)
+            res = self._ik.solve(self._ctx, X_pre, q_grasp, rng)
+            if not res.ok:
+                reject("pregrasp_ik")
+                continue
+            q_pre = res.q_active
+            X_lift = RigidTransform(X_WH.rotation(), X_WH.translation() + np.array([0, 0, t.lift_height]))
+            self._set(q_grasp, cand.q_hand, X_lift.multiply(X_HO))
+            res = self._ik.solve(self._ctx, X_lift, q_grasp, rng)
+            if not res.ok:
+                reject("lift_ik")
+                continue
+            q_lift = res.q_active
+            # drop: rotate the lift pose about the vertical through the shoulder so the
+            # object's centre of mass lands above the tray centre at drop height
+            p_sh = shoulder.CalcPoseInWorld(self._ctx).translation()
+            p_com_lift = X_lift.multiply(X_HO).multiply(p_OCm)
+            p_target = X_WT.multiply(np.array([0.0, 0.0, t.drop_height]))
+            yaw = (math.atan2(p_target[1] - p_sh[1], p_target[0] - p_sh[0])
+                   - math.atan2(p_com_lift[1] - p_sh[1], p_com_lift[0] - p_sh[0]))
+            q_drop = None
+            for dyaw in (0.0, 0.4, -0.4, 0.8, -0.8, 1.2, -1.2):
+                R = RotationMatrix(RollPitchYaw(0, 0, yaw + dyaw)).multiply(X_lift.rotation())
+                p_WH = p_target - R.multiply(X_HO.multiply(p_OCm))
+                X_drop = RigidTransform(R, p_WH)
+                self._set(q_lift, cand.q_hand, X_drop.multiply(X_HO))
+                res = self._ik.solve(self._ctx, X_drop, q_lift, rng)
+                if res.ok:
+                    q_drop = res.q_active
+                    break
+            if q_drop is None:
+                reject("drop_ik")
+                continue
+            try:
+                to_pre = ruckig_segment(q_start, q_pre, self.limits, t.sample_dt)
+                q_line = self._line(q_pre, X_pre, X_WH, q_pre_hand, X_WO, None, rng)
+                if q_line is None:
+                    reject(f"approach_line_{self.last_line_failure}")
+                    continue
+                appr = path_segment(q_line, self.limits, t.sample_dt)
+                q_up = self._line(appr.q[-1], X_WH, X_lift, cand.q_hand, X_WO, X_HO, rng)
+                if q_up is None:
+                    reject(f"lift_line_{self.last_line_failure}")
+                    continue
+                lift = path_segment(q_up, self.limits, t.sample_dt)
+                transport = ruckig_segment(lift.q[-1], q_drop, self.limits, t.sample_dt)
+            except TrajectoryError:
+                reject("trajectory")
+                continue
+            if not self._trajectory_clear(to_pre, q_pre_hand, None, X_WO):
+                reject("collision_to_pregrasp")
+                continue
+            if not self._trajectory_clear(appr, q_pre_hand, None, X_WO):
+                reject("collision_approach")
+                continue
+            if not self._trajectory_clear(lift, cand.q_hand, X_HO, X_WO, object_bin_min=-0.003):
+                reject("collision_lift")
+                continue
+            if not self._trajectory_clear(transport, cand.q_hand, X_HO, X_WO, object_bin_min=0.0):
+                reject("collision_transport")
+                continue
+            return PickPlan(cand, q_pre, appr.q[-1], lift.q[-1], q_drop, to_pre, appr, lift, transport,
+                            tried=k + 1, rejections=rejections), rejections
+        return None, rejections
+
+
+def _body_index(i: int):
+    from pydrake.multibody.tree import BodyIndex
+
+    return BodyIndex(i)

@@ -1,0 +1,499 @@
+"""One bin-picking trial end to end (the paper's Fig. 12 pipeline).
+
+``run_trial(scenario, seed) -> TrialResult``:
+
+1. draw the trial's parameters from ``seed`` (object drop pose, friction,
+   mass, finger torque limit, perception noise) and reset the cached diagram's
+   context to them; the robot is parked while the object drops into the bin and
+   settles (``object.settle_time``);
+2. perceive the object's pose (truth + Gaussian noise);
+3. take the planner's grasp database (``scenario.grasp_db`` or the user cache,
+   built on first use by ``planning.grasp_cache.get_or_build``), express its
+   grasps in W, rank them by the scenario's single ranking rule and keep the
+   first with feasible IK and collision-free trajectories (station.task);
+4. execute: approach with the hand pre-shaped, close under the torque limit,
+   lift, transport to the tray, hold, open, let the object come to rest;
+5. classify from the simulated state (station.outcome): slip = motion of the
+   object in the palm frame between the end of closing and the release.
+
+The diagram is built once per process and configuration (:func:`get_rig`);
+each trial only resets a context. ``run_trial`` never raises for a broken
+simulation: it returns ``Outcome.ERROR`` with diagnostics.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+import traceback
+from dataclasses import dataclass, field
+from typing import Optional
+
+import numpy as np
+from pydrake.geometry import ProximityProperties, Role, RoleAssign
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.multibody.plant import CoulombFriction
+from pydrake.multibody.tree import SpatialInertia
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from scipy.spatial.transform import Rotation
+
+import models.objects
+from planning.trajectory import concatenate, stationary
+from station.build import FLANGES, HAND_JOINTS, MakeStation
+from station.command import CommandSource, HandStep, Timeline
+from station.outcome import DeliveryRegion, Outcome, SlipSummary, classify, slip_summary
+from station.scenario import Scenario
+from station.task import PickPlanner, close_target, preshape, rank_candidates
+
+#: simulated seconds between two monitor samples (slip, tactile, divergence)
+MONITOR_DT = 0.02
+#: simulated seconds after opening before the final object position is read
+POST_RELEASE_TIME = 0.8
+
+
+@dataclass
+class TrialResult:
+    """Everything a trial produced (``to_dict()`` is JSON-serializable).
+
+    ``wall`` holds the wall-clock timings (s); everything else is a pure function
+    of (scenario, seed) and compares equal between runs (:meth:`comparable`).
+    """
+
+    object_name: str
+    planner: str
+    seed: int
+    outcome: Outcome
+    grasp_id: Optional[int] = None
+    grasp_score: Optional[float] = None
+    grasp_metrics: Optional[dict] = None
+    ranking_metric: str = ""
+    candidates: int = 0
+    candidates_tried: int = 0
+    rejections: dict = field(default_factory=dict)
+    slip: Optional[dict] = None
+    time_of_loss: Optional[float] = None
+    tactile: Optional[dict] = None
+    drawn: dict = field(default_factory=dict)
+    phases: dict = field(default_factory=dict)
+    final_object_position: Optional[list] = None
+    sim_time: float = 0.0
+    diagnostics: Optional[str] = None
+    wall: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        d = dataclasses.asdict(self)
+        d["outcome"] = self.outcome.value
+        return _jsonable(d)
+
+    def comparable(self) -> dict:
+        """``to_dict()`` without the wall-clock timings."""
+        d = self.to_dict()
+        d.pop("wall")
+        return d
+
+    def to_json(self, **kw) -> str:
+        return json.dumps(self.to_dict(), **kw)
+
+
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return [_jsonable(v) for v in x.tolist()]
+    if isinstance(x, (np.floating,)):
+        x = float(x)
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if isinstance(x, Outcome):
+        return x.value
+    return x
+
+
+# --------------------------------------------------------------------------- #
+# the rig: diagram + contexts, cached per process
+# --------------------------------------------------------------------------- #
+def _rig_key(scenario: Scenario) -> str:
+    d = scenario.to_dict()
+    hand = dict(d["hand"])
+    hand.pop("finger_torque_limit")
+    key = {"object_name": d["object_name"], "plant": d["plant"], "arm": d["arm"], "hand": hand,
+           "ik": d["ik"], "trajectory": d["trajectory"], "workcell": d["workcell"]}
+    return json.dumps(key, sort_keys=True)
+
+
+class TrialRig:
+    """The station diagram with a command source, its simulator and a planner.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    meshcat : Meshcat, optional
+    """
+
+    def __init__(self, scenario: Scenario, meshcat=None):
+        builder = DiagramBuilder()
+        station = builder.AddNamedSystem("station", MakeStation(scenario, meshcat))
+        self.station = station
+        self.plant = station.GetSubsystemByName("plant")
+        self.scene_graph = station.GetSubsystemByName("scene_graph")
+        plant = self.plant
+        self.base = plant.GetModelInstanceByName("mobile_base")
+        self.lifter = plant.GetModelInstanceByName("lifter")
+        self.ur5 = plant.GetModelInstanceByName("ur5")
+        self.hand = plant.GetModelInstanceByName("dora_hand")
+        n_b = plant.num_positions(self.base)
+        q_base0 = self._base_q(scenario)
+        default = Timeline(arm=None, arm_hold=self._park(scenario), base_q=q_base0,
+                           hand=[HandStep(0.0, np.zeros(len(HAND_JOINTS)))], torque_limit=0.0)
+        self.command = builder.AddNamedSystem("command", CommandSource(
+            plant.num_positions(self.lifter), plant.num_positions(self.ur5), n_b, len(HAND_JOINTS), default))
+        for name in ("lifter_desired_state", "ur5_desired_state", "base_desired_state",
+                     "hand_desired_state", "hand_torque_limit", "settle_damping"):
+            builder.Connect(self.command.GetOutputPort(name), station.GetInputPort(name))
+        self.diagram = builder.Build()
+        self.default_context = self.diagram.CreateDefaultContext()
+        self.context = self.diagram.CreateDefaultContext()
+        self.plan_context = self.diagram.CreateDefaultContext()
+        self.simulator = Simulator(self.diagram, self.context)
+        self.planner = PickPlanner(plant, plant.GetMyContextFromRoot(self.plan_context), self.scene_graph,
+                                   self.scene_graph.GetMyContextFromRoot(self.plan_context), scenario)
+        self.object_name = scenario.object_name
+        info = models.objects.info(scenario.object_name)
+        self.info = info
+        self.obj_body = plant.GetBodyByName(info.body_name)
+        self.obj_geoms = list(plant.GetCollisionGeometriesForBody(self.obj_body))
+        self.palm = plant.GetFrameByName("palm", self.hand)
+        self.flange_bodies = [plant.GetBodyByName(f, self.hand) for f in FLANGES]
+        inspector = self.scene_graph.model_inspector()
+        finger_geom = plant.GetCollisionGeometriesForBody(self.flange_bodies[0])[0]
+        f = inspector.GetProximityProperties(finger_geom).GetProperty("material", "coulomb_friction")
+        self.finger_friction = (f.static_friction(), f.dynamic_friction())
+        self.meshcat = meshcat
+
+    # helpers ---------------------------------------------------------------
+    @staticmethod
+    def _park(scenario: Scenario) -> np.ndarray:
+        return np.array([scenario.workcell.lifter_height, *scenario.workcell.park_arm])
+
+    def _base_q(self, scenario: Scenario) -> np.ndarray:
+        w = scenario.workcell
+        n_b = self.plant.num_positions(self.base)
+        if n_b != 3:
+            raise RuntimeError(f"mobile base must have x, y, yaw (3 positions), has {n_b}")
+        return np.array([w.base_x, w.base_y, math.radians(w.base_yaw_deg)])
+
+    def frame_pose(self, context, name: str) -> RigidTransform:
+        return self.plant.GetFrameByName(name).CalcPoseInWorld(self.plant.GetMyContextFromRoot(context))
+
+
+_RIGS: dict[str, TrialRig] = {}
+
+
+def get_rig(scenario: Scenario) -> TrialRig:
+    """The process-wide cached rig for this scenario's build-relevant settings."""
+    key = _rig_key(scenario)
+    rig = _RIGS.get(key)
+    if rig is None:
+        rig = TrialRig(scenario)
+        _RIGS[key] = rig
+    return rig
+
+
+# --------------------------------------------------------------------------- #
+# draws
+# --------------------------------------------------------------------------- #
+def _draw(scenario: Scenario, seed: int, rig: TrialRig) -> dict:
+    """All random draws of a trial, from independent child streams of ``seed``."""
+    ss = np.random.SeedSequence(int(seed))
+    s_drop, s_phys, s_perc, s_ik = ss.spawn(4)
+    r_drop = np.random.default_rng(s_drop)
+    r_phys = np.random.default_rng(s_phys)
+    r_perc = np.random.default_rng(s_perc)
+    o = scenario.object
+    if o.drop_orientation == "uniform":
+        quat_xyzw = Rotation.random(random_state=r_drop).as_quat()
+    else:
+        quat_xyzw = Rotation.from_euler("z", r_drop.uniform(-math.pi, math.pi)).as_quat()
+    xy = r_drop.uniform(-o.drop_xy_halfwidth, o.drop_xy_halfwidth, 2)
+    friction = o.friction.sample(r_phys)
+    mass_scale = o.mass_scale.sample(r_phys)
+    torque = scenario.hand.finger_torque_limit.sample(r_phys)
+    p_noise = r_perc.normal(0.0, scenario.perception.position_noise_std, 3)
+    axis = r_perc.normal(size=3)
+    axis /= np.linalg.norm(axis)
+    angle = math.radians(r_perc.normal(0.0, scenario.perception.rotation_noise_std_deg))
+    return {"drop_xy": xy.tolist(), "drop_quat_wxyz": [quat_xyzw[3], *quat_xyzw[:3]],
+            "friction": friction, "mass_scale": mass_scale, "mass": mass_scale * rig.info.mass,
+            "finger_torque_limit": torque, "perception_position_error": p_noise.tolist(),
+            "perception_rotation_axis": axis.tolist(), "perception_rotation_error_deg": math.degrees(angle),
+            "_ik_seed": s_ik}
+
+
+def _object_friction(target: float, finger: float) -> float:
+    """Object coefficient whose Drake combination 2ab/(a+b) with ``finger`` equals ``target``."""
+    if target >= 2 * finger:
+        raise ValueError(f"friction {target} not reachable with finger friction {finger}")
+    return target * finger / (2 * finger - target)
+
+
+def _reset(rig: TrialRig, scenario: Scenario, drawn: dict) -> None:
+    ctx = rig.context
+    ctx.SetTimeStateAndParametersFrom(rig.default_context)
+    plant = rig.plant
+    pc = plant.GetMyContextFromRoot(ctx)
+    # robot parked
+    plant.SetPositions(pc, rig.base, rig._base_q(scenario))
+    park = rig._park(scenario)
+    plant.SetPositions(pc, rig.lifter, park[:1])
+    plant.SetPositions(pc, rig.ur5, park[1:])
+    # object: mass, friction, drop pose
+    M = rig.obj_body.default_spatial_inertia()
+    rig.obj_body.SetSpatialInertiaInBodyFrame(pc, SpatialInertia(
+        drawn["mass"], M.get_com(), M.get_unit_inertia()))
+    sg_ctx = rig.scene_graph.GetMyContextFromRoot(ctx)
+    inspector = rig.scene_graph.model_inspector()
+    # Discrete (SAP-family) contact uses the dynamic coefficient: the drawn value is the
+    # object-finger dynamic friction; the object's own static coefficient is set equal.
+    mu_o = _object_friction(drawn["friction"], rig.finger_friction[1])
+    for gid in rig.obj_geoms:
+        props = ProximityProperties(inspector.GetProximityProperties(gid))
+        props.UpdateProperty("material", "coulomb_friction", CoulombFriction(mu_o, mu_o))
+        rig.scene_graph.AssignRole(sg_ctx, plant.get_source_id(), gid, props, RoleAssign.kReplace)
+    w, x, y, z = drawn["drop_quat_wxyz"]
+    R = RotationMatrix(np.array(Rotation.from_quat([x, y, z, w]).as_matrix()))
+    lo, hi = np.array(rig.info.bounds[0]), np.array(rig.info.bounds[1])
+    corners = np.array([[a, b, c] for a in (lo[0], hi[0]) for b in (lo[1], hi[1]) for c in (lo[2], hi[2])])
+    lowest = float(np.min((R.matrix() @ corners.T)[2]))
+    X_WB = rig.frame_pose(ctx, "bin_origin")
+    p = X_WB.multiply(np.array([drawn["drop_xy"][0], drawn["drop_xy"][1], 0.0]))
+    p[2] += scenario.object.drop_height - lowest
+    plant.SetFreeBodyPose(pc, rig.obj_body, RigidTransform(R, p))
+    timeline = Timeline(arm=None, arm_hold=park, base_q=rig._base_q(scenario),
+                        hand=[HandStep(0.0, np.zeros(len(HAND_JOINTS)))],
+                        torque_limit=drawn["finger_torque_limit"],
+                        settle_damping=scenario.object.settle_damping,
+                        settle_until=scenario.object.settle_time)
+    rig.command.set_timeline(rig.command.GetMyContextFromRoot(ctx), timeline)
+
+
+def _perceive(X_WO: RigidTransform, drawn: dict) -> RigidTransform:
+    R_noise = RotationMatrix(Rotation.from_rotvec(
+        np.asarray(drawn["perception_rotation_axis"]) * math.radians(drawn["perception_rotation_error_deg"])
+    ).as_matrix())
+    return RigidTransform(R_noise.multiply(X_WO.rotation()),
+                          X_WO.translation() + np.asarray(drawn["perception_position_error"]))
+
+
+# --------------------------------------------------------------------------- #
+# grasp database
+# --------------------------------------------------------------------------- #
+def load_database(scenario: Scenario):
+    """The grasp database of ``scenario`` (file, or the user cache built on first use)."""
+    if scenario.grasp_db is not None:
+        from planning.grasp_db import GraspDatabase
+
+        return GraspDatabase.load(scenario.grasp_db)
+    from planning.grasp_cache import get_or_build
+
+    return get_or_build(scenario.object_name, scenario.planner)
+
+
+# --------------------------------------------------------------------------- #
+# the trial
+# --------------------------------------------------------------------------- #
+class _Diverged(RuntimeError):
+    pass
+
+
+def run_trial(scenario: Scenario, seed: int, *, rig: TrialRig | None = None, database=None,
+              record: bool = False) -> TrialResult:
+    """Run one trial; never raises for a broken simulation (outcome ``error``).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    seed : int
+        Trial seed: every random draw derives from it.
+    rig : TrialRig, optional
+        A rig to use (e.g. one with Meshcat); default the cached one.
+    database : GraspDatabase, optional
+        Overrides :func:`load_database` (tests).
+    record : bool
+        Record the Meshcat animation (needs a rig with Meshcat).
+    """
+    wall0 = time.perf_counter()
+    result = TrialResult(scenario.object_name, scenario.planner, int(seed), Outcome.ERROR,
+                         ranking_metric=scenario.selection.ranking_metric)
+    try:
+        rig = rig or get_rig(scenario)
+        _run(rig, scenario, int(seed), result, database, record, wall0)
+    except _Diverged as exc:
+        result.outcome = Outcome.ERROR
+        result.diagnostics = f"diverged: {exc}"
+    except Exception as exc:  # the caller (a campaign) must survive any broken trial
+        result.outcome = Outcome.ERROR
+        tb = traceback.extract_tb(exc.__traceback__)[-1]
+        result.diagnostics = f"{type(exc).__name__}: {exc} (at {tb.filename}:{tb.lineno})"
+    result.wall["total"] = time.perf_counter() - wall0
+    if result.sim_time > 0:
+        result.wall["real_time_factor"] = result.sim_time / max(result.wall.get("simulate", 1e-9), 1e-9)
+    return result
+
+
+def _check_state(rig: TrialRig, scenario: Scenario) -> None:
+    pc = rig.plant.GetMyContextFromRoot(rig.context)
+    x = rig.plant.GetPositionsAndVelocities(pc)
+    if not np.all(np.isfinite(x)):
+        raise _Diverged(f"non-finite state at t={rig.context.get_time():.3f}")
+    v = rig.plant.GetVelocities(pc, rig.plant.GetModelInstanceByName(rig.info.model_name))
+    if np.linalg.norm(v[3:]) > scenario.thresholds.max_speed:
+        raise _Diverged(f"object speed {np.linalg.norm(v[3:]):.1f} m/s at t={rig.context.get_time():.3f}")
+
+
+def _advance(rig: TrialRig, scenario: Scenario, t_end: float, monitor=None) -> None:
+    sim = rig.simulator
+    while rig.context.get_time() < t_end - 1e-9:
+        t = min(t_end, rig.context.get_time() + MONITOR_DT)
+        try:
+            sim.AdvanceTo(t)
+        except RuntimeError as exc:
+            raise _Diverged(f"simulator failed at t={rig.context.get_time():.3f}: {exc}".splitlines()[0]) from None
+        _check_state(rig, scenario)
+        if monitor is not None:
+            monitor(rig.context.get_time())
+
+
+def _run(rig: TrialRig, scenario: Scenario, seed: int, result: TrialResult, database, record, wall0):
+    drawn = _draw(scenario, seed, rig)
+    ik_rng = np.random.default_rng(drawn.pop("_ik_seed"))
+    result.drawn = drawn
+    _reset(rig, scenario, drawn)
+    sim = rig.simulator
+    sim.Initialize()
+    if record and rig.meshcat is not None:
+        rig.diagram.GetSubsystemByName("station").GetSubsystemByName(
+            "meshcat_visualizer(illustration)").StartRecording()
+    plant = rig.plant
+    pc = plant.GetMyContextFromRoot(rig.context)
+    w_sim = 0.0
+
+    # 1. settle
+    t0 = time.perf_counter()
+    _advance(rig, scenario, scenario.object.settle_time)
+    w_sim += time.perf_counter() - t0
+    t_plan = rig.context.get_time()
+    result.phases["settled"] = t_plan
+
+    # 2. perceive
+    X_WO_true = plant.EvalBodyPoseInWorld(pc, rig.obj_body)
+    X_WO = _perceive(X_WO_true, drawn)
+
+    # 3. grasps -> feasible plan
+    t1 = time.perf_counter()
+    db = database if database is not None else load_database(scenario)
+    result.wall["database"] = time.perf_counter() - t1
+    candidates = rank_candidates(db, X_WO, scenario)
+    result.candidates = len(candidates)
+    q_start = np.concatenate([plant.GetPositions(pc, rig.lifter), plant.GetPositions(pc, rig.ur5)])
+    planner = rig.planner
+    ppc = plant.GetMyContextFromRoot(rig.plan_context)
+    plant.SetPositions(ppc, plant.GetPositions(pc))
+    X_WT = rig.frame_pose(rig.context, "tray_origin")
+    t2 = time.perf_counter()
+    plan, rejections = planner.plan(q_start, X_WO, candidates, X_WT, np.asarray(rig.info.com), ik_rng)
+    result.wall["planning"] = time.perf_counter() - t2
+    result.rejections = rejections
+    delivery = _delivery_region(rig, scenario, X_WT)
+    if plan is None:
+        result.candidates_tried = len(candidates)
+        result.outcome = classify(planned=False, diverged=False, slip=None, p_WO_final=None,
+                                  delivery=delivery, slip_distance=scenario.thresholds.slip_distance,
+                                  slip_angle_deg=scenario.thresholds.slip_angle_deg)
+        result.sim_time = rig.context.get_time()
+        result.wall["simulate"] = w_sim
+        return
+    cand = plan.candidate
+    result.grasp_id = cand.grasp_id
+    result.grasp_score = cand.score
+    result.grasp_metrics = cand.metrics
+    result.candidates_tried = plan.tried
+
+    # 4. timeline
+    hs, tr = scenario.hand, scenario.trajectory
+    q_pre_hand = preshape(cand.q_open, hs.preshape_open, planner.hand_lower, planner.hand_upper)
+    q_close = close_target(cand.q_hand, hs.close_overshoot, planner.hand_lower, planner.hand_upper)
+    q_open = q_pre_hand
+    post = tr.hold_time + hs.open_time + POST_RELEASE_TIME
+    arm = concatenate([plan.to_pregrasp, plan.approach, stationary(plan.approach.q[-1], hs.close_time),
+                       plan.lift, plan.transport, stationary(plan.transport.q[-1], post)]).shifted(t_plan)
+    t_close = t_plan + plan.to_pregrasp.duration + plan.approach.duration
+    t_closed = t_close + hs.close_time
+    t_arrive = t_closed + plan.lift.duration + plan.transport.duration
+    t_open = t_arrive + tr.hold_time
+    t_end = arm.end_time
+    result.phases.update({"close": t_close, "closed": t_closed, "lifted": t_closed + plan.lift.duration,
+                          "arrive": t_arrive, "open": t_open, "end": t_end})
+    timeline = Timeline(arm=arm.to_piecewise_polynomial(), arm_hold=arm.q[-1], base_q=rig._base_q(scenario),
+                        hand=[HandStep(0.0, np.zeros(len(HAND_JOINTS))), HandStep(t_plan, q_pre_hand),
+                              HandStep(t_close, q_close), HandStep(t_open, q_open)],
+                        torque_limit=drawn["finger_torque_limit"])
+    rig.command.set_timeline(rig.command.GetMyContextFromRoot(rig.context), timeline)
+
+    # 5. execute with monitoring
+    tactile = rig.station.GetSubsystemByName("tactile")
+    tac_ctx = tactile.GetMyContextFromRoot(rig.context)
+    samples_t, samples_p, samples_R, tac_n, tac_t = [], [], [], [], []
+
+    def monitor(t):
+        if t_closed - 1e-9 <= t <= t_open + 1e-9:
+            X_WH = rig.palm.CalcPoseInWorld(pc)
+            X_HO = X_WH.inverse().multiply(plant.EvalBodyPoseInWorld(pc, rig.obj_body))
+            samples_t.append(t)
+            samples_p.append(X_HO.translation())
+            samples_R.append(X_HO.rotation().matrix())
+            n, tg = tactile.forces(tac_ctx)
+            tac_n.append(n)
+            tac_t.append(tg)
+
+    t3 = time.perf_counter()
+    _advance(rig, scenario, t_closed)
+    monitor(rig.context.get_time())
+    _advance(rig, scenario, t_end, monitor)
+    w_sim += time.perf_counter() - t3
+    result.sim_time = rig.context.get_time()
+    result.wall["simulate"] = w_sim
+
+    # 6. classify
+    slip = slip_summary(np.array(samples_t), np.array(samples_p), np.array(samples_R),
+                        scenario.thresholds.loss_distance)
+    p_final = plant.EvalBodyPoseInWorld(pc, rig.obj_body).translation()
+    result.slip = slip.to_dict()
+    result.time_of_loss = slip.time_of_loss
+    result.final_object_position = p_final.tolist()
+    N = np.array(tac_n)
+    T = np.array(tac_t)
+    result.tactile = {
+        "flanges": list(FLANGES),
+        "normal_at_closed": N[0].tolist(),
+        "tangential_at_closed": T[0].tolist(),
+        "max_normal": N.max(axis=0).tolist(),
+        "mean_total_normal": float(N.sum(axis=1).mean()),
+        "flanges_in_contact_at_closed": int(np.count_nonzero(N[0] > 0.05)),
+    }
+    result.outcome = classify(planned=True, diverged=False, slip=slip, p_WO_final=p_final, delivery=delivery,
+                              slip_distance=scenario.thresholds.slip_distance,
+                              slip_angle_deg=scenario.thresholds.slip_angle_deg)
+    if record and rig.meshcat is not None:
+        rig.diagram.GetSubsystemByName("station").GetSubsystemByName(
+            "meshcat_visualizer(illustration)").StopRecording()
+
+
+def _delivery_region(rig: TrialRig, scenario: Scenario, X_WT: RigidTransform) -> DeliveryRegion:
+    th = scenario.thresholds
+    return DeliveryRegion(X_WT.GetAsMatrix4(), th.delivery_half_x, th.delivery_half_y, th.delivery_max_height)
