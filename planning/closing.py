@@ -63,6 +63,7 @@ class ClosingParams:
 class ClosingStatus(enum.Enum):
     OK = "ok"                                      #: closed; see contacts
     OPEN_HAND_PENETRATES = "open_hand_penetrates"  #: rejected before closing
+    MISSING_FINGER = "missing_finger"              #: a required finger touches nothing (no contacts listed)
 
 
 @dataclass(frozen=True)
@@ -223,7 +224,7 @@ def _close_one_finger(obj, X_OH, chain, q0, params):
 
 def close_fingers(hand: HandModel, obj: ObjectGeometry, X_OH: np.ndarray, q_open: np.ndarray,
                   fingers=(0, 1, 2), params: ClosingParams | None = None,
-                  skip_clearance_finger: int | None = None) -> list:
+                  skip_clearance_finger: int | None = None, required_fingers=None) -> list:
     """Close the given fingers at B hand poses.
 
     Parameters
@@ -236,6 +237,9 @@ def close_fingers(hand: HandModel, obj: ObjectGeometry, X_OH: np.ndarray, q_open
     params : ClosingParams
     skip_clearance_finger : int, optional — finger left out of the open-hand
         penetration check (it is placed in contact on purpose)
+    required_fingers : sequence of int, optional — poses where one of these
+        fingers touches nothing get status ``MISSING_FINGER`` and no contacts
+        (saves projecting contacts a caller would discard)
 
     Returns
     -------
@@ -256,19 +260,25 @@ def close_fingers(hand: HandModel, obj: ObjectGeometry, X_OH: np.ndarray, q_open
     results = [ClosingResult(ClosingStatus.OPEN_HAND_PENETRATES, q[b]) for b in range(len(X_OH))]
     if len(idx) == 0:
         return results
-    # contacts: the closest sample point of every flange within contact_tol, projected on the mesh
+    # contacts: per finger, the most distal flange within contact_tol (bounding-sphere culled)
     X_HB = hand.link_poses(q[idx])
-    cand = []  # (b, finger, flange, point_O, gap): the most distal touching flange per finger
+    touch = np.zeros((len(idx), len(hand.fingers)), dtype=int) - 1   # flange id, -1 = none
+    where = np.full((len(idx), len(hand.fingers), 3), np.nan)
+    gaps = np.zeros((len(idx), len(hand.fingers)))
     for i, f in enumerate(hand.fingers):
-        taken = np.zeros(len(idx), dtype=bool)
         for j in reversed(range(f.n_joints)):
-            P = transform_points(X_OH[idx] @ X_HB[:, i, j], f.points[j])  # (b, n, 3)
-            g = obj.sdf(P)
-            arg = g.argmin(axis=1)
-            gmin = g[np.arange(len(idx)), arg]
-            for n in np.flatnonzero((gmin <= params.contact_tol) & ~taken):
-                cand.append((int(n), i, j, P[n, arg[n]], float(gmin[n])))
-                taken[n] = True
+            g, pt = f.cells[j].closest_sample(obj.sdf, X_OH[idx] @ X_HB[:, i, j], params.contact_tol)
+            new = (g <= params.contact_tol) & (touch[:, i] < 0)
+            touch[new, i] = j
+            where[new, i] = pt[new]
+            gaps[new, i] = g[new]
+    keep = np.ones(len(idx), dtype=bool)
+    for i in (required_fingers or ()):
+        keep &= touch[:, i] >= 0
+    for n in np.flatnonzero(~keep):
+        results[idx[n]] = ClosingResult(ClosingStatus.MISSING_FINGER, q[idx[n]])
+    cand = [(int(n), i, int(touch[n, i]), where[n, i], float(gaps[n, i]))
+            for n in np.flatnonzero(keep) for i in range(len(hand.fingers)) if touch[n, i] >= 0]
     per = {int(n): [] for n in range(len(idx))}
     if cand:
         pts = np.array([c[3] for c in cand])
@@ -276,5 +286,6 @@ def close_fingers(hand: HandModel, obj: ObjectGeometry, X_OH: np.ndarray, q_open
         for c, p, nn in zip(cand, cp, nrm):
             per[c[0]].append(HandContact(c[1], c[2], p, nn, c[4]))
     for n, b in enumerate(idx):
-        results[b] = ClosingResult(ClosingStatus.OK, q[b], tuple(per[n]))
+        if keep[n]:
+            results[b] = ClosingResult(ClosingStatus.OK, q[b], tuple(per[n]))
     return results

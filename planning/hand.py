@@ -158,13 +158,36 @@ class PointCells:
         -------
         (N,) float — exact where <= 0; a positive lower bound otherwise (m)
         """
+        return self.closest_sample(sdf, X)[0]
+
+    def closest_sample(self, sdf, X: np.ndarray, threshold: float = 0.0):
+        """Smallest signed distance of the points at poses X and the point attaining it.
+
+        Parameters
+        ----------
+        sdf : callable (..., 3) -> (...)
+        X : (N, 4, 4) — poses of the body
+        threshold : float — the gap is exact where it is <= threshold (m)
+
+        Returns
+        -------
+        gap : (N,) float — exact where <= threshold, else a lower bound > threshold
+        point : (N, 3) float — the attaining sample point (in X's output frame)
+            where the gap is exact; NaN elsewhere
+        """
         bound = sdf(transform_points(X, self.centers)) - self.radii      # (N, C)
-        n_idx, c_idx = np.nonzero(bound <= 0.0)
+        point_of = np.full(bound.shape + (3,), np.nan)
+        n_idx, c_idx = np.nonzero(bound <= threshold)
         if len(n_idx):
             P = self.points[self.members[c_idx]]                          # (K, M, 3)
             W = np.matmul(P, np.swapaxes(X[n_idx, :3, :3], -1, -2)) + X[n_idx, None, :3, 3]
-            bound[n_idx, c_idx] = sdf(W).min(axis=1)
-        return bound.min(axis=1)
+            g = sdf(W)
+            a = g.argmin(axis=1)
+            bound[n_idx, c_idx] = g[np.arange(len(a)), a]
+            point_of[n_idx, c_idx] = W[np.arange(len(a)), a]
+        best = bound.argmin(axis=1)
+        rows = np.arange(len(best))
+        return bound[rows, best], point_of[rows, best]
 
 
 @dataclass(frozen=True)

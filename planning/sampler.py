@@ -272,14 +272,18 @@ class GraspSampler(abc.ABC):
             if len(kept):
                 for b, r in zip(kept, close_fingers(self.hand, self.obj, batch.X_OH[kept], batch.q_open[kept],
                                                     batch.close, p.closing,
-                                                    skip_clearance_finger=batch.skip_clearance_finger)):
+                                                    skip_clearance_finger=batch.skip_clearance_finger,
+                                                    required_fingers=batch.close)):
                     closed[b] = r
             base = result.n_candidates
             result.n_candidates += n_b
             valid = []
             for b, r in enumerate(closed):
-                if r is None or r.status is not ClosingStatus.OK:
+                if r is None or r.status is ClosingStatus.OPEN_HAND_PENETRATES:
                     result.n_open_penetrating += 1
+                    continue
+                if r.status is ClosingStatus.MISSING_FINGER:
+                    result.n_not_three_fingers += 1
                     continue
                 contacts = self._finger_contacts(r.contacts, batch.fixed[b])
                 if contacts is None:

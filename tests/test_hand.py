@@ -139,3 +139,16 @@ def test_far_object_leaves_fingers_at_their_limits(hand, sphere):
     (r,) = close_fingers(hand, obj, _palm_below(-0.5)[None], np.zeros((1, hand.n_q)))
     assert r.status is ClosingStatus.OK and r.contacts == ()
     assert np.allclose(r.q, hand.upper)
+
+
+def test_required_fingers_drops_poses_missing_one(hand, sphere):
+    """A pose whose fingers 2/3 miss a small sphere placed at finger 1 is MISSING_FINGER."""
+    small = trimesh.creation.icosphere(subdivisions=2, radius=0.011)
+    small.apply_translation([-0.012, 0.0, 0.10])  # in front of finger 1, between fingers 2 and 3 (y = +-23 mm)
+    obj = prepare_object(small)
+    X = np.eye(4)
+    (free,) = close_fingers(hand, obj, X[None], np.zeros((1, hand.n_q)))
+    (req,) = close_fingers(hand, obj, X[None], np.zeros((1, hand.n_q)), required_fingers=(0, 1, 2))
+    assert free.status is ClosingStatus.OK and 1 not in free.fingers_in_contact()
+    assert req.status is ClosingStatus.MISSING_FINGER and req.contacts == ()
+    assert np.array_equal(free.q, req.q)
