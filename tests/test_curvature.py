@@ -210,3 +210,19 @@ def test_mesh_kappa_near_the_end_of_long_thin_faces():
     k = curvature.mesh_kappa(mesh, p[0], n, [[-np.sin(0.1), np.cos(0.1), 0.0], [0, 0, -1.0]], h=H)
     assert k[0] == pytest.approx(-1 / np.sqrt(R**2 - H**2), rel=MESH_RTOL)
     assert abs(k[1]) <= MESH_RTOL / R
+
+
+def test_height_function_saddle_3d():
+    a, b = 3.0, 5.0
+    d = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [np.sqrt(0.5), np.sqrt(0.5)]])
+    k = curvature.kappa_height_function(lambda x: a * x[:, 0] ** 2 - b * x[:, 1] ** 2, d, h=H)
+    np.testing.assert_allclose(k, [2 * a, -2 * b, 2 * a, a - b], rtol=1e-9)
+
+
+def test_implicit_torus_inner_side_3d():
+    R, r = 0.06, 0.02
+    phi = lambda p: (np.linalg.norm(p[:, :2], axis=1) - R) ** 2 + p[:, 2] ** 2 - r**2  # noqa: E731
+    # a small difference step: h / r = 0.5 makes the default delta = h / 4 visibly inexact here
+    k = curvature.kappa_implicit(phi, [R - r, 0.0, 0.0], [[0, 1.0, 0], [0, 0, 1.0]], h=H, delta=H / 50)
+    assert k[0] == pytest.approx(1 / np.sqrt((R - r) ** 2 - H**2), rel=5e-3)   # concave around the axis
+    assert k[1] == pytest.approx(-1 / np.sqrt(r**2 - H**2), rel=5e-3)         # convex tube
