@@ -260,7 +260,23 @@ def evaluate(grasp: Grasp, params: MetricParams | None = None) -> GraspQuality:
     params = MetricParams() if params is None else params
     if not isinstance(grasp, Grasp):
         raise TypeError(f"expected a Grasp, got {type(grasp).__name__}")
-    return GraspQuality(_evaluate_one(grasp, params, False), _evaluate_one(grasp, params, True))
+    standard = _evaluate_one(grasp, params, False)
+    if not _expands(grasp, params):
+        return GraspQuality(standard, standard)  # no edge grows: F^E is the standard cone
+    return GraspQuality(standard, _evaluate_one(grasp, params, True))
+
+
+def _expands(grasp: Grasp, params: MetricParams) -> bool:
+    """True if some edge of some contact has zeta > 0 (curvature length is validated here too)."""
+    m = params.edges_for(grasp.dim)
+    grows = False
+    for c in grasp.contacts:
+        if c.curvature is None:
+            continue
+        if c.curvature.shape[0] != m:
+            raise ValueError(f"contact has {c.curvature.shape[0]} curvature values but the cone has {m} edges")
+        grows = grows or (params.k > 0 and bool(np.any(c.curvature > 0)))
+    return grows
 
 
 def _evaluate_chunk(items):

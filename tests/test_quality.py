@@ -210,3 +210,12 @@ def test_epsilon_non_decreasing_in_mu_and_linf_contains_l1(seed, mu, dmu):
         assert b.ferrari_canny_linf >= b.ferrari_canny_l1 - 1e-12
     # the expanded cone contains the standard one
     assert lo.expanded.ferrari_canny_l1 >= lo.standard.ferrari_canny_l1 - 1e-12
+
+
+def test_convex_curvature_or_zero_gain_leaves_the_cone_unchanged():
+    g = antipodal_2d(kappa=([-2.0, -5.0], [0.0, -1.0]))
+    q = quality.evaluate(g, MetricParams(mu=0.5, k=0.05))
+    assert q.expanded == q.standard
+    g2 = antipodal_2d(kappa=([2.0, 5.0], [1.0, 1.0]))
+    assert quality.evaluate(g2, MetricParams(mu=0.5, k=0.0)).expanded == quality.evaluate(g2, MetricParams(mu=0.5)).standard
+    assert quality.evaluate(g2, MetricParams(mu=0.5, k=0.05)).expanded.ferrari_canny_l1 > q.standard.ferrari_canny_l1
