@@ -24,6 +24,11 @@ Wrenches are ``[f, (p - c) x f / lambda]`` with ``c`` the centre of mass and
 ``lambda = torque_scale`` (m, default 1). Points, normals, tangents and the
 centre of mass are all expressed in one frame (usually the object frame O).
 
+Cost: the L1 hull is one qhull call per cone; the exact L-infinity facet
+enumeration is fast for the Dora Hand's three contacts but grows
+combinatorially with the number of contacts (the face combinations of four
+or more pyramids), so grasps with many contacts are slow.
+
 Only numpy and scipy are imported (never Drake).
 """
 from __future__ import annotations
