@@ -130,3 +130,11 @@ def test_real_program_smoke(tmp_path):
                          cwd=REPO, capture_output=True, text=True, timeout=120)
     assert err.returncode == 2 and "Traceback" not in err.stderr
     assert err.stderr.strip().count("\n") == 0 and "line 1" in err.stderr
+
+
+def test_bench_quality_smoke(capsys):
+    # one grasp: the benchmark runs the real CLI and the scipy baseline and checks value agreement
+    assert cli.main(["bench-quality", "--n", "1", "--seed", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "throughput ratio" in out and ": OK" in out
+    assert cli.main(["bench-quality", "--n", "2", "--baseline-n", "3"]) == 2
