@@ -76,3 +76,13 @@ def test_good_run_writes_all_outputs_and_one_summary_line(tmp_path, capsys):
     counts = [int(r[1]) for r in rows[1:6]]  # duck/nc counts of the 5 outcomes
     assert sum(counts) == 3
     assert rows[1][5] == "7"  # the paper's duck/nc Success count sits beside ours
+
+
+def test_progress_bar_shows_eta_and_per_cell_tally(tmp_path, capsys):
+    rc = main(["table2", "--out", str(tmp_path / "p"), "--trials", "2", "--objects", "duck",
+               "--workers", "1", "--trial-fn", "campaign_fakes:fake_trial"])
+    assert rc == 0
+    err = capsys.readouterr().err
+    assert "table2: 100%" in err and "2/2" in err
+    assert "duck/nc:" in err and "duck/random:" in err  # live tally per cell
+    assert "<" in err  # tqdm's elapsed<remaining (ETA) field
