@@ -83,6 +83,6 @@ def test_progress_bar_shows_eta_and_per_cell_tally(tmp_path, capsys):
                "--workers", "1", "--trial-fn", "campaign_fakes:fake_trial"])
     assert rc == 0
     err = capsys.readouterr().err
-    assert "table2: 100%" in err and "2/2" in err
+    assert "table2: 100%" in err and "4/4" in err  # 1 object x 2 planners x 2
     assert "duck/nc:" in err and "duck/random:" in err  # live tally per cell
     assert "<" in err  # tqdm's elapsed<remaining (ETA) field
