@@ -37,7 +37,7 @@ from pydrake.geometry import (AddCompliantHydroelasticProperties, AddRigidHydroe
 from pydrake.multibody.parsing import LoadModelDirectives, Parser, ProcessModelDirectives
 from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
-from pydrake.multibody.tree import PdControllerGains
+from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
 from pydrake.systems.controllers import InverseDynamics, PidController
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder, MatrixGain
@@ -193,15 +193,21 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None):
     hand = plant.GetModelInstanceByName("dora_hand")
 
     arm_cfg = scenario.arm
-    for inst, kp, kd in ((ur5, arm_cfg.kp, arm_cfg.kd), (lifter, arm_cfg.lifter_kp, arm_cfg.lifter_kd),
-                         (base, arm_cfg.base_kp, arm_cfg.base_kd)):
-        for ai in plant.GetJointActuatorIndices(inst):
-            plant.get_joint_actuator(ai).set_controller_gains(PdControllerGains(p=kp, d=kd))
+    gains = {ur5: (arm_cfg.kp, arm_cfg.kd), lifter: (arm_cfg.lifter_kp, arm_cfg.lifter_kd)}
+    for i in range(plant.num_actuators()):  # (GetJointActuatorIndices is empty before Finalize)
+        actuator = plant.get_joint_actuator(JointActuatorIndex(i))
+        if actuator.model_instance() in gains:
+            kp, kd = gains[actuator.model_instance()]
+            actuator.set_controller_gains(PdControllerGains(p=kp, d=kd))
     plant.Finalize()
+    for inst in gains:
+        for ai in plant.GetJointActuatorIndices(inst):
+            if not plant.get_joint_actuator(ai).has_controller():
+                raise RuntimeError(f"actuator {plant.get_joint_actuator(ai).name()} has no PD gains")
 
     nq, nv, nu = plant.num_positions(), plant.num_velocities(), plant.num_actuators()
 
-    # ---- arm + lifter (+ actuated base): plant-level PD on the desired-state ports
+    # ---- arm + lifter: plant-level PD on the desired-state ports
     for inst, name in ((ur5, "ur5_desired_state"), (lifter, "lifter_desired_state")):
         builder.ExportInput(plant.get_desired_state_input_port(inst), name)
 
@@ -213,8 +219,11 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None):
         applied = None
     else:
         n_b = len(base_v)
+        if n_b != 3:
+            raise RuntimeError("the mobile base must be a planar joint (x, y, yaw)")
         base_pid = builder.AddNamedSystem("base_pd", PidController(
-            kp=np.full(n_b, arm_cfg.base_kp), ki=np.zeros(n_b), kd=np.full(n_b, arm_cfg.base_kd)))
+            kp=np.array([arm_cfg.base_kp, arm_cfg.base_kp, arm_cfg.base_yaw_kp]), ki=np.zeros(n_b),
+            kd=np.array([arm_cfg.base_kd, arm_cfg.base_kd, arm_cfg.base_yaw_kd])))
         builder.Connect(plant.get_state_output_port(base), base_pid.get_input_port_estimated_state())
         builder.ExportInput(base_pid.get_input_port_desired_state(), "base_desired_state")
         embed = np.zeros((nv, n_b))

@@ -38,7 +38,7 @@ class Timeline:
     arm_hold : (k,) float
         Positions held when ``arm`` is None.
     base_q : (n_b,) float
-        Desired mobile-base positions (held).
+        Desired mobile-base positions when ``base`` is None.
     hand : sequence of HandStep
         Sorted by ``t_start``; before the first step the first step's target holds.
     torque_limit : float
@@ -57,6 +57,18 @@ class Timeline:
     torque_limit: float
     settle_damping: float = 0.0
     settle_until: float = 0.0
+    base: object = None
+
+    def base_state(self, t: float) -> np.ndarray:
+        """Desired [q; v] of the mobile base at ``t`` (``base`` trajectory, held at its ends)."""
+        if self.base is None:
+            q = np.asarray(self.base_q, dtype=float)
+            return np.concatenate([q, np.zeros_like(q)])
+        tc = min(max(t, self.base.start_time()), self.base.end_time())
+        q = self.base.value(tc).ravel()
+        inside = self.base.start_time() < t < self.base.end_time()
+        v = self.base.EvalDerivative(tc, 1).ravel() if inside else np.zeros_like(q)
+        return np.concatenate([q, v])
 
     def arm_state(self, t: float) -> np.ndarray:
         """Desired [q; v] of the active joints at time ``t``."""
@@ -136,8 +148,7 @@ class CommandSource(LeafSystem):
         out.SetFromVector(np.concatenate([q[self._nl:], v[self._nl:]]))
 
     def _base(self, context, out: BasicVector):
-        q = np.asarray(self.timeline(context).base_q, dtype=float)
-        out.SetFromVector(np.concatenate([q, np.zeros_like(q)]))
+        out.SetFromVector(self.timeline(context).base_state(context.get_time()))
 
     def _hand(self, context, out: BasicVector):
         q = self.timeline(context).hand_q(context.get_time())

@@ -158,9 +158,11 @@ class ArmSettings:
     lifter_kd: float
     base_kp: float
     base_kd: float
+    base_yaw_kp: float
+    base_yaw_kd: float
 
     def __post_init__(self):
-        for name in ("kp", "kd", "lifter_kp", "lifter_kd", "base_kp", "base_kd"):
+        for name in ("kp", "kd", "lifter_kp", "lifter_kd", "base_kp", "base_kd", "base_yaw_kp", "base_yaw_kd"):
             _positive(f"arm.{name}", getattr(self, name))
 
 
@@ -177,8 +179,14 @@ class TrajectoryLimits:
     cartesian_steps: int
     sample_dt: float
     hold_time: float
+    base_yaw_velocity: float
+    base_yaw_acceleration: float
+    base_yaw_jerk: float
 
     def __post_init__(self):
+        _positive("trajectory.base_yaw_velocity", self.base_yaw_velocity)
+        _positive("trajectory.base_yaw_acceleration", self.base_yaw_acceleration)
+        _positive("trajectory.base_yaw_jerk", self.base_yaw_jerk)
         if not 0 < self.velocity_scale <= 1:
             raise ScenarioError("trajectory.velocity_scale must be in (0, 1]")
         _positive("trajectory.max_acceleration", self.max_acceleration)
@@ -201,8 +209,10 @@ class IkSettings:
     orientation_tolerance_deg: float
     min_distance: float
     influence_distance: float
+    finger_floor_penetration: float
 
     def __post_init__(self):
+        _nonneg("ik.finger_floor_penetration", self.finger_floor_penetration)
         if self.num_seeds < 1:
             raise ScenarioError("ik.num_seeds must be >= 1")
         _positive("ik.position_tolerance", self.position_tolerance)

@@ -11,8 +11,10 @@ of the hand's ``palm`` frame H in the object frame O), :class:`PickPlanner`
    fixed) for the grasp, pregrasp (backed off along the approach axis), lift
    (straight up) and drop (object's centre of mass above the tray) poses, and
    builds ruckig trajectories: start -> pregrasp (joint space), pregrasp ->
-   grasp and grasp -> lift (straight Cartesian lines, IK-sampled), lift -> drop
-   (joint space); every trajectory is collision-checked on its samples (the
+   grasp (a straight Cartesian line, IK-sampled), grasp -> lift (straight up:
+   by the lifter alone when its range allows, else an IK-sampled line), lift
+   -> drop (the mobile base turns about its vertical axis to face the tray,
+   then a joint-space arm segment reaches the drop pose); every trajectory is collision-checked on its samples (the
    object follows the hand after the grasp);
 3. returns the first feasible :class:`PickPlan`, or ``None`` (the trial is then
    ``fail_motion_planning``).
@@ -36,6 +38,10 @@ from planning.ik import ArmIk, IkConfig
 from planning.trajectory import (JointLimits, JointTrajectory, TrajectoryError, concatenate, path_segment,
                                  ruckig_segment)
 from station.scenario import Scenario
+
+#: m, drop points tried in the tray frame T (centre first, then towards the far side
+#: from the robot); all well inside the tray's inner floor (0.30 x 0.25 m)
+DROP_OFFSETS_T = ((0.0, 0.0), (0.07, -0.05), (0.0, -0.06), (0.08, 0.0))
 
 #: ranking rules: name -> function of a GraspRecord (explicit table, no getattr-by-string)
 RANKING: dict[str, Callable] = {
@@ -79,7 +85,12 @@ class GraspCandidate:
 
 @dataclass
 class PickPlan:
-    """A feasible pick: configurations and the timed joint trajectories (active joints)."""
+    """A feasible pick: configurations and the timed trajectories.
+
+    ``to_pregrasp``, ``approach``, ``lift`` and ``transport`` are lifter + arm
+    trajectories (7 dofs); ``base_turn`` is the mobile base's yaw (1 dof),
+    executed between ``lift`` and ``transport`` with the arm held.
+    """
 
     candidate: GraspCandidate
     q_pregrasp: np.ndarray
@@ -89,7 +100,10 @@ class PickPlan:
     to_pregrasp: JointTrajectory
     approach: JointTrajectory
     lift: JointTrajectory
+    base_turn: JointTrajectory
     transport: JointTrajectory
+    base_q_start: np.ndarray = None
+    base_q_drop: np.ndarray = None
     tried: int = 0
     rejections: dict = field(default_factory=dict)
 
@@ -134,9 +148,10 @@ def rank_candidates(database, X_WO: RigidTransform, scenario: Scenario) -> list[
     return out
 
 
-def preshape(q_open: np.ndarray, open_by: float, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """Hand pre-shape: the database's open pose, opened by ``open_by`` rad more, within limits."""
-    return np.clip(np.asarray(q_open) - open_by, lower, upper)
+def preshape(q_hand: np.ndarray, open_by: float, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Hand pre-shape for the approach: the grasp's contact pose opened by ``open_by`` rad
+    per joint, within limits (a bin leaves no room for a fully splayed hand)."""
+    return np.clip(np.asarray(q_hand) - open_by, lower, upper)
 
 
 def close_target(q_hand: np.ndarray, overshoot: float, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
@@ -167,6 +182,7 @@ class PickPlanner:
         self._lifter = plant.GetModelInstanceByName("lifter")
         self._ur5 = plant.GetModelInstanceByName("ur5")
         self._hand = plant.GetModelInstanceByName("dora_hand")
+        self._base = plant.GetModelInstanceByName("mobile_base")
         from station.build import HAND_JOINTS, UR5_JOINTS
 
         joints = [plant.GetJointByName("lifter_joint", self._lifter)]
@@ -186,6 +202,7 @@ class PickPlanner:
         self._ik.lock_inactive(context)
         self.active_joints = joints
         self.last_line_failure = ""
+        self.last_collision = ("", "")
 
         self._palm = plant.GetFrameByName("palm", self._hand)
         # object: the one free body that is not part of the robot
@@ -208,11 +225,22 @@ class PickPlanner:
         # hand-object: intended contacts; object-bin: the object rests (slightly
         # penetrating, compliant contact) on the bin floor. Object-bin clearance is
         # checked explicitly on the lift and transport samples instead.
+        inspector = scene_graph.model_inspector()
+        self._bin_floor = [g for g in self._bin_geoms if inspector.GetName(g).endswith("floor_plate_collision")]
+        self._finger_geoms = [gid for bi in plant.GetBodyIndices(self._hand)
+                              if plant.get_body(bi).name().startswith("finger")
+                              for gid in plant.GetCollisionGeometriesForBody(plant.get_body(bi))]
         manager = scene_graph.collision_filter_manager(scene_graph_context)
         manager.Apply(CollisionFilterDeclaration().ExcludeBetween(hand_geoms, obj_set))
+        # fingers may touch the bin floor (torque-limited, compliant pads): checked explicitly
+        # against ik.finger_floor_penetration instead of the strict distance constraint
+        manager.Apply(CollisionFilterDeclaration().ExcludeBetween(GeometrySet(self._finger_geoms),
+                                                                  GeometrySet(self._bin_floor)))
         manager.Apply(CollisionFilterDeclaration().ExcludeBetween(obj_set, GeometrySet(self._bin_geoms)))
         t = scenario.trajectory
         vmax = np.array([j.velocity_upper_limits()[0] for j in joints]) * t.velocity_scale
+        self.base_limits = JointLimits([t.base_yaw_velocity], [t.base_yaw_acceleration], [t.base_yaw_jerk],
+                                       [-4 * math.pi], [4 * math.pi])
         self.limits = JointLimits(vmax, np.full(len(joints), t.max_acceleration),
                                   np.full(len(joints), t.max_jerk),
                                   [j.position_lower_limits()[0] for j in joints],
@@ -228,14 +256,40 @@ class PickPlanner:
         if X_WO is not None:
             self._plant.SetFreeBodyPose(self._ctx, self._obj_body, X_WO)
 
-    def _clearance(self, ignore_object: bool = False) -> float:
+    def _clearance(self) -> float:
         query = self._plant.get_geometry_query_input_port().Eval(self._ctx)
         d = math.inf
         for pair in query.ComputeSignedDistancePairwiseClosestPoints(self._scenario.ik.influence_distance):
-            if ignore_object and (pair.id_A in self._obj_geoms or pair.id_B in self._obj_geoms):
-                continue
-            d = min(d, pair.distance)
+            if pair.distance < d:
+                d = pair.distance
+                self.last_collision = (query.inspector().GetName(pair.id_A), query.inspector().GetName(pair.id_B))
         return d
+
+    def _set_base(self, base_q: np.ndarray) -> None:
+        self._plant.SetPositions(self._ctx, self._base, base_q)
+
+    def _base_turn_clear(self, turn: JointTrajectory, q_arm, q_hand, X_HO, base_q0, stride_s: float = 0.05) -> bool:
+        """Clearance along the base's yaw turn, arm held at ``q_arm``, object in hand."""
+        step = max(1, int(round(stride_s / max(turn.times[1] - turn.times[0], 1e-9))))
+        ok = True
+        for i in list(range(0, len(turn.times), step)) + [len(turn.times) - 1]:
+            b = base_q0.copy()
+            b[2] = turn.q[i, 0]
+            self._set_base(b)
+            self._set(q_arm, q_hand, None)
+            X_WH = self._palm.CalcPoseInWorld(self._ctx)
+            self._plant.SetFreeBodyPose(self._ctx, self._obj_body, X_WH.multiply(X_HO))
+            if self._clearance() < 0.0 or self._object_bin_clearance() < 0.0:
+                ok = False
+                break
+        self._set_base(base_q0)
+        return ok
+
+    def _finger_floor_ok(self) -> bool:
+        query = self._plant.get_geometry_query_input_port().Eval(self._ctx)
+        limit = -self._scenario.ik.finger_floor_penetration
+        return all(query.ComputeSignedDistancePairClosestPoints(a, b).distance >= limit
+                   for a in self._finger_geoms for b in self._bin_floor)
 
     def _object_bin_clearance(self) -> float:
         query = self._plant.get_geometry_query_input_port().Eval(self._ctx)
@@ -254,7 +308,7 @@ class PickPlanner:
             if X_HO is not None:
                 X_WH = self._palm.CalcPoseInWorld(self._ctx)
                 self._plant.SetFreeBodyPose(self._ctx, self._obj_body, X_WH.multiply(X_HO))
-            if self._clearance() < 0.0:
+            if self._clearance() < 0.0 or not self._finger_floor_ok():
                 return False
             if object_bin_min is not None and self._object_bin_clearance() < object_bin_min:
                 return False
@@ -305,63 +359,86 @@ class PickPlanner:
         def reject(why):
             rejections[why] = rejections.get(why, 0) + 1
 
-        shoulder = self._plant.GetFrameByName("shoulder_link", self._ur5)
+        base_q0 = self._plant.GetPositions(self._ctx, self._base).copy()
         for k, cand in enumerate(candidates):
-            q_pre_hand = preshape(cand.q_open, hs.preshape_open, self.hand_lower, self.hand_upper)
+            q_pre_hand = preshape(cand.q_hand, hs.preshape_open, self.hand_lower, self.hand_upper)
             X_HO = cand.X_OH.inverse()
             X_WH = cand.X_WH
+            # the arm reaches the grasp pose with the hand pre-shaped; closing is then
+            # torque-limited physics (a fingertip may meet the bin floor, as in reality)
             self._set(q_start, q_pre_hand, X_WO)
             res = self._ik.solve(self._ctx, X_WH, q_start, rng)
             if not res.ok:
                 reject(f"grasp_ik_{res.status.value}")
                 continue
             q_grasp = res.q_active
+            self._set(q_grasp, q_pre_hand, X_WO)
+            if not self._finger_floor_ok():
+                reject("grasp_fingers_in_floor")
+                continue
             approach = X_WH.rotation().matrix()[:, 2]
             X_pre = RigidTransform(X_WH.rotation(), X_WH.translation() - t.approach_distance * approach)
+            self._set(q_grasp, q_pre_hand, X_WO)
             res = self._ik.solve(self._ctx, X_pre, q_grasp, rng)
             if not res.ok:
                 reject("pregrasp_ik")
                 continue
             q_pre = res.q_active
             X_lift = RigidTransform(X_WH.rotation(), X_WH.translation() + np.array([0, 0, t.lift_height]))
-            self._set(q_grasp, cand.q_hand, X_lift.multiply(X_HO))
-            res = self._ik.solve(self._ctx, X_lift, q_grasp, rng)
-            if not res.ok:
-                reject("lift_ik")
-                continue
-            q_lift = res.q_active
-            # drop: rotate the lift pose about the vertical through the shoulder so the
-            # object's centre of mass lands above the tray centre at drop height
-            p_sh = shoulder.CalcPoseInWorld(self._ctx).translation()
+            # the lifter (prismatic, +z) lifts straight up when its range allows; else arm IK
+            lift_by_lifter = q_grasp[0] + t.lift_height <= self.limits.upper[0]
+            if lift_by_lifter:
+                q_lift = q_grasp.copy()
+                q_lift[0] += t.lift_height
+            else:
+                self._set(q_grasp, cand.q_hand, X_lift.multiply(X_HO))
+                res = self._ik.solve(self._ctx, X_lift, q_grasp, rng)
+                if not res.ok:
+                    reject("lift_ik")
+                    continue
+                q_lift = res.q_active
+            # drop: turn the mobile base about its vertical axis so the object's centre of
+            # mass faces the tray (the arm keeps its shape: no sweep into the lifter mast),
+            # then adjust the arm by IK so the centre of mass is above a tray drop point
             p_com_lift = X_lift.multiply(X_HO).multiply(p_OCm)
-            p_target = X_WT.multiply(np.array([0.0, 0.0, t.drop_height]))
-            yaw = (math.atan2(p_target[1] - p_sh[1], p_target[0] - p_sh[0])
-                   - math.atan2(p_com_lift[1] - p_sh[1], p_com_lift[0] - p_sh[0]))
-            q_drop = None
-            for dyaw in (0.0, 0.4, -0.4, 0.8, -0.8, 1.2, -1.2):
-                R = RotationMatrix(RollPitchYaw(0, 0, yaw + dyaw)).multiply(X_lift.rotation())
-                p_WH = p_target - R.multiply(X_HO.multiply(p_OCm))
-                X_drop = RigidTransform(R, p_WH)
+            q_drop, base_drop = None, None
+            for offset in DROP_OFFSETS_T:
+                p_target = X_WT.multiply(np.array([offset[0], offset[1], t.drop_height]))
+                turn = (math.atan2(p_target[1] - base_q0[1], p_target[0] - base_q0[0])
+                        - math.atan2(p_com_lift[1] - base_q0[1], p_com_lift[0] - base_q0[0]))
+                turn = math.atan2(math.sin(turn), math.cos(turn))
+                b1 = base_q0.copy()
+                b1[2] += turn
+                R = RotationMatrix(RollPitchYaw(0, 0, turn)).multiply(X_lift.rotation())
+                X_drop = RigidTransform(R, p_target - R.multiply(X_HO.multiply(p_OCm)))
+                self._set_base(b1)
                 self._set(q_lift, cand.q_hand, X_drop.multiply(X_HO))
                 res = self._ik.solve(self._ctx, X_drop, q_lift, rng)
+                self._set_base(base_q0)
                 if res.ok:
-                    q_drop = res.q_active
+                    q_drop, base_drop = res.q_active, b1
                     break
             if q_drop is None:
                 reject("drop_ik")
                 continue
             try:
+                base_turn = ruckig_segment(base_q0[2:3], base_drop[2:3], self.base_limits, t.sample_dt)
                 to_pre = ruckig_segment(q_start, q_pre, self.limits, t.sample_dt)
                 q_line = self._line(q_pre, X_pre, X_WH, q_pre_hand, X_WO, None, rng)
                 if q_line is None:
                     reject(f"approach_line_{self.last_line_failure}")
                     continue
                 appr = path_segment(q_line, self.limits, t.sample_dt)
-                q_up = self._line(appr.q[-1], X_WH, X_lift, cand.q_hand, X_WO, X_HO, rng)
-                if q_up is None:
-                    reject(f"lift_line_{self.last_line_failure}")
-                    continue
-                lift = path_segment(q_up, self.limits, t.sample_dt)
+                if lift_by_lifter:
+                    q_top = appr.q[-1].copy()
+                    q_top[0] += t.lift_height
+                    lift = ruckig_segment(appr.q[-1], q_top, self.limits, t.sample_dt)
+                else:
+                    q_up = self._line(appr.q[-1], X_WH, X_lift, cand.q_hand, X_WO, X_HO, rng)
+                    if q_up is None:
+                        reject(f"lift_line_{self.last_line_failure}")
+                        continue
+                    lift = path_segment(q_up, self.limits, t.sample_dt)
                 transport = ruckig_segment(lift.q[-1], q_drop, self.limits, t.sample_dt)
             except TrajectoryError:
                 reject("trajectory")
@@ -375,10 +452,17 @@ class PickPlanner:
             if not self._trajectory_clear(lift, cand.q_hand, X_HO, X_WO, object_bin_min=-0.003):
                 reject("collision_lift")
                 continue
-            if not self._trajectory_clear(transport, cand.q_hand, X_HO, X_WO, object_bin_min=0.0):
+            if not self._base_turn_clear(base_turn, lift.q[-1], cand.q_hand, X_HO, base_q0):
+                reject("collision_base_turn")
+                continue
+            self._set_base(base_drop)
+            clear = self._trajectory_clear(transport, cand.q_hand, X_HO, X_WO, object_bin_min=0.0)
+            self._set_base(base_q0)
+            if not clear:
                 reject("collision_transport")
                 continue
-            return PickPlan(cand, q_pre, appr.q[-1], lift.q[-1], q_drop, to_pre, appr, lift, transport,
+            return PickPlan(cand, q_pre, appr.q[-1], lift.q[-1], q_drop, to_pre, appr, lift, base_turn,
+                            transport, base_q_start=base_q0.copy(), base_q_drop=base_drop.copy(),
                             tried=k + 1, rejections=rejections), rejections
         return None, rejections
 

@@ -40,7 +40,7 @@ from pydrake.systems.framework import DiagramBuilder
 from scipy.spatial.transform import Rotation
 
 import models.objects
-from planning.trajectory import concatenate, stationary
+from planning.trajectory import JointTrajectory, concatenate, stationary
 from station.build import FLANGES, HAND_JOINTS, MakeStation
 from station.command import CommandSource, HandStep, Timeline
 from station.outcome import DeliveryRegion, Outcome, SlipSummary, classify, slip_summary
@@ -404,6 +404,7 @@ def _run(rig: TrialRig, scenario: Scenario, seed: int, result: TrialResult, data
     planner = rig.planner
     ppc = plant.GetMyContextFromRoot(rig.plan_context)
     plant.SetPositions(ppc, plant.GetPositions(pc))
+    plant.SetFreeBodyPose(ppc, rig.obj_body, X_WO)  # the planner sees the perceived pose
     X_WT = rig.frame_pose(rig.context, "tray_origin")
     t2 = time.perf_counter()
     plan, rejections = planner.plan(q_start, X_WO, candidates, X_WT, np.asarray(rig.info.com), ik_rng)
@@ -426,23 +427,34 @@ def _run(rig: TrialRig, scenario: Scenario, seed: int, result: TrialResult, data
 
     # 4. timeline
     hs, tr = scenario.hand, scenario.trajectory
-    q_pre_hand = preshape(cand.q_open, hs.preshape_open, planner.hand_lower, planner.hand_upper)
+    q_pre_hand = preshape(cand.q_hand, hs.preshape_open, planner.hand_lower, planner.hand_upper)
     q_close = close_target(cand.q_hand, hs.close_overshoot, planner.hand_lower, planner.hand_upper)
     q_open = q_pre_hand
     post = tr.hold_time + hs.open_time + POST_RELEASE_TIME
     arm = concatenate([plan.to_pregrasp, plan.approach, stationary(plan.approach.q[-1], hs.close_time),
-                       plan.lift, plan.transport, stationary(plan.transport.q[-1], post)]).shifted(t_plan)
+                       plan.lift, stationary(plan.lift.q[-1], plan.base_turn.duration), plan.transport,
+                       stationary(plan.transport.q[-1], post)]).shifted(t_plan)
     t_close = t_plan + plan.to_pregrasp.duration + plan.approach.duration
     t_closed = t_close + hs.close_time
-    t_arrive = t_closed + plan.lift.duration + plan.transport.duration
+    t_turn = t_closed + plan.lift.duration
+    t_arrive = t_turn + plan.base_turn.duration + plan.transport.duration
+    b0, b1 = plan.base_q_start, plan.base_q_drop
+    turn = plan.base_turn
+    base_traj = concatenate([
+        stationary(b0, t_turn - t_plan),
+        JointTrajectory(turn.times, np.column_stack([np.full(len(turn.times), b0[0]), np.full(len(turn.times), b0[1]),
+                                                     turn.q[:, 0]]),
+                        np.column_stack([np.zeros(len(turn.times)), np.zeros(len(turn.times)), turn.v[:, 0]]),
+                        np.column_stack([np.zeros(len(turn.times)), np.zeros(len(turn.times)), turn.a[:, 0]])),
+        stationary(b1, max(arm.end_time - t_turn - turn.duration, 0.1))]).shifted(t_plan)
     t_open = t_arrive + tr.hold_time
     t_end = arm.end_time
-    result.phases.update({"close": t_close, "closed": t_closed, "lifted": t_closed + plan.lift.duration,
-                          "arrive": t_arrive, "open": t_open, "end": t_end})
+    result.phases.update({"close": t_close, "closed": t_closed, "lifted": t_turn,
+                          "turned": t_turn + turn.duration, "arrive": t_arrive, "open": t_open, "end": t_end})
     timeline = Timeline(arm=arm.to_piecewise_polynomial(), arm_hold=arm.q[-1], base_q=rig._base_q(scenario),
                         hand=[HandStep(0.0, np.zeros(len(HAND_JOINTS))), HandStep(t_plan, q_pre_hand),
                               HandStep(t_close, q_close), HandStep(t_open, q_open)],
-                        torque_limit=drawn["finger_torque_limit"])
+                        torque_limit=drawn["finger_torque_limit"], base=base_traj.to_piecewise_polynomial())
     rig.command.set_timeline(rig.command.GetMyContextFromRoot(rig.context), timeline)
 
     # 5. execute with monitoring

@@ -42,7 +42,7 @@ hand:
   finger_torque_limit: {low: 0.3, high: 0.3}  # N m, per finger joint: the PD output is clipped at +-this
   kp: 2.0                 # N m/rad, finger joint PD stiffness
   kd: 0.02                # N m s/rad, finger joint PD damping
-  preshape_open: 0.0      # rad, approach pre-shape = the database's q_open opened by this much more
+  preshape_open: 0.3      # rad, approach pre-shape = the grasp's q_hand opened by this much per joint (a bin has no room for the fully splayed q_open)
   close_overshoot: 0.6    # rad, closing target = q_hand + this (so the torque limit, not the target, sets the force)
   close_time: 0.5         # s allowed for closing before lifting
   open_time: 0.5          # s allowed for opening at the tray
@@ -52,26 +52,32 @@ arm:
   kd: 100.0         # N m s/rad
   lifter_kp: 20000.0  # N/m
   lifter_kd: 2000.0   # N s/m
-  base_kp: 50000.0    # N/m (and N m/rad for yaw): holds the base while picking
-  base_kd: 5000.0     # N s/m (and N m s/rad for yaw)
+  base_kp: 50000.0    # N/m: holds the base's x, y (PD as applied generalized force)
+  base_kd: 5000.0     # N s/m
+  base_yaw_kp: 3000.0 # N m/rad: base yaw PD (turns the robot towards the tray)
+  base_yaw_kd: 300.0  # N m s/rad
 
 trajectory:
   velocity_scale: 0.5       # fraction of the UR5's published joint speed limits used by ruckig
   max_acceleration: 4.0     # rad/s^2 (m/s^2 for the lifter), ruckig acceleration limit per joint
   max_jerk: 40.0            # rad/s^3 (m/s^3), ruckig jerk limit per joint
   approach_distance: 0.08   # m, pregrasp stand-off along the hand's approach axis (straight-line approach)
-  lift_height: 0.20         # m, straight-up lift after closing (bin walls are 0.15 m high)
+  lift_height: 0.28         # m, straight-up lift after closing (bin walls are 0.15 m high; fingertips hang below the object)
   drop_height: 0.12         # m, height of the object above the tray floor at release
   cartesian_steps: 12       # IK samples along a straight approach / lift segment
   sample_dt: 0.01           # s, sampling of ruckig trajectories into a PiecewisePolynomial
   hold_time: 0.3            # s, pause after the hand stops at the tray before opening
+  base_yaw_velocity: 0.8    # rad/s, ruckig limits of the mobile base's turn towards the tray
+  base_yaw_acceleration: 1.5  # rad/s^2
+  base_yaw_jerk: 8.0        # rad/s^3
 
 ik:
   num_seeds: 2                    # random restarts besides the current configuration
   position_tolerance: 0.0005      # m, half-width of the box around the palm's target position (|error| <= 0.87 mm)
   orientation_tolerance_deg: 0.25 # deg, max rotation error of the palm
-  min_distance: 0.005             # m, minimum distance robot-environment (fingers vs object filtered)
-  influence_distance: 0.03        # m
+  min_distance: 0.002             # m, minimum distance robot-environment (hand vs object filtered)
+  influence_distance: 0.03        # m, pairs farther apart are ignored by the distance constraint
+  finger_floor_penetration: 0.015 # m, planned finger-vs-bin-floor overlap tolerated (fingers stop on the floor under torque limits)
 
 selection:
   ranking_metric: expanded_l1     # ONE rule for both planners: NC (expanded-cone) Ferrari-Canny L1 epsilon, best first
