@@ -175,6 +175,12 @@ class TrialRig:
         f = inspector.GetProximityProperties(finger_geom).GetProperty("material", "coulomb_friction")
         self.finger_friction = (f.static_friction(), f.dynamic_friction())
         self.meshcat = meshcat
+        self.visualizer = None
+        if meshcat is not None:
+            from pydrake.geometry import MeshcatVisualizer
+
+            found = [sys_ for sys_ in station.GetSystems() if isinstance(sys_, MeshcatVisualizer)]
+            self.visualizer = found[0] if found else None
 
     # helpers ---------------------------------------------------------------
     @staticmethod
@@ -376,9 +382,9 @@ def _run(rig: TrialRig, scenario: Scenario, seed: int, result: TrialResult, data
     _reset(rig, scenario, drawn)
     sim = rig.simulator
     sim.Initialize()
-    if record and rig.meshcat is not None:
-        rig.diagram.GetSubsystemByName("station").GetSubsystemByName(
-            "meshcat_visualizer(illustration)").StartRecording()
+    if record and rig.visualizer is not None:
+        rig.visualizer.DeleteRecording()
+        rig.visualizer.StartRecording()
     plant = rig.plant
     pc = plant.GetMyContextFromRoot(rig.context)
     w_sim = 0.0
@@ -501,9 +507,8 @@ def _run(rig: TrialRig, scenario: Scenario, seed: int, result: TrialResult, data
     result.outcome = classify(planned=True, diverged=False, slip=slip, p_WO_final=p_final, delivery=delivery,
                               slip_distance=scenario.thresholds.slip_distance,
                               slip_angle_deg=scenario.thresholds.slip_angle_deg)
-    if record and rig.meshcat is not None:
-        rig.diagram.GetSubsystemByName("station").GetSubsystemByName(
-            "meshcat_visualizer(illustration)").StopRecording()
+    if record and rig.visualizer is not None:
+        rig.visualizer.StopRecording()
 
 
 def _delivery_region(rig: TrialRig, scenario: Scenario, X_WT: RigidTransform) -> DeliveryRegion:

@@ -85,7 +85,7 @@ selection:
   max_approach_z: 0.3             # keep grasps whose approach axis (palm +z) has world z-component <= this (-0.9 = top grasps only)
 
 thresholds:
-  slip_distance: 0.01        # m, object displacement in the hand frame beyond which a delivery is "with sliding"
+  slip_distance: 0.015       # m, object displacement in the hand frame beyond which a delivery is "with sliding"
   slip_angle_deg: 10.0       # deg, rotation in the hand frame beyond which a delivery is "with sliding"
   loss_distance: 0.05        # m, displacement in the hand frame at which the object counts as lost
   delivery_half_x: 0.15      # m, delivered = object origin within +-this along the tray frame's x (inner floor 0.30 m, models/workcell/tray.sdf)

@@ -1,0 +1,102 @@
+"""``ncgrasp trial``: run one bin-picking trial in the Drake station, print its result as JSON.
+
+Examples
+--------
+ncgrasp trial --object bottle --planner nc --seed 3
+ncgrasp trial --object box --planner random --seed 0 --set object.drop_orientation=upright
+ncgrasp trial --object duck --planner nc --seed 1 --record duck.html
+ncgrasp trial --object duck --planner nc --seed 1 --meshcat      # serve on localhost until Ctrl-C
+
+The seed defaults to the scenario's ``seed``. ``--record`` writes a standalone
+Meshcat HTML replay (written to a temporary file, then renamed). Meshcat
+listens on localhost only.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from experiments.errors import UsageError
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--object", help="object name (duck, bottle, doralogo, box, cylinder)")
+    parser.add_argument("--planner", choices=["nc", "random"], help="whose grasp database to use")
+    parser.add_argument("--seed", type=int, help="trial seed (default: the scenario's seed)")
+    parser.add_argument("--scenario", help="a scenario YAML file (partial; merged over the defaults)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="override a scenario value, e.g. --set plant.time_step=0.003 (repeatable)")
+    parser.add_argument("--meshcat", action="store_true", help="visualize in Meshcat (localhost) and keep serving")
+    parser.add_argument("--record", metavar="OUT.html", help="write a standalone Meshcat HTML replay of the trial")
+    parser.add_argument("--indent", type=int, default=1, help="JSON indentation (default 1)")
+
+
+def _scenario(args):
+    from station.scenario import ScenarioError, load_scenario
+
+    overrides = []
+    if args.object:
+        overrides.append(f"object_name={args.object}")
+    if args.planner:
+        overrides.append(f"planner={args.planner}")
+    overrides.extend(args.overrides)
+    try:
+        return load_scenario(args.scenario, overrides)
+    except ScenarioError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def run(args: argparse.Namespace) -> int:
+    scenario = _scenario(args)
+    seed = scenario.seed if args.seed is None else args.seed
+    if seed < 0:
+        raise UsageError("--seed must be >= 0")
+    record = Path(args.record) if args.record else None
+    if record is not None and not record.parent.exists():
+        raise UsageError(f"--record: directory {record.parent} does not exist")
+
+    from station import trial as station_trial
+
+    meshcat = None
+    rig = None
+    if args.meshcat or record is not None:
+        from pydrake.geometry import Meshcat, MeshcatParams
+
+        meshcat = Meshcat(MeshcatParams(host="localhost"))
+        if args.meshcat:
+            print(f"ncgrasp trial: Meshcat at {meshcat.web_url()}", file=sys.stderr)
+        rig = station_trial.TrialRig(scenario, meshcat=meshcat)
+    result = station_trial.run_trial(scenario, seed, rig=rig, record=meshcat is not None)
+    print(json.dumps(result.to_dict(), indent=args.indent))
+    if record is not None:
+        write_recording(rig, meshcat, record)
+        print(f"ncgrasp trial: wrote {record}", file=sys.stderr)
+    if args.meshcat:
+        print("ncgrasp trial: serving Meshcat; press Ctrl-C to stop", file=sys.stderr)
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            return 0
+    return 0
+
+
+def write_recording(rig, meshcat, path: Path) -> None:
+    """Publish the trial's recorded animation and write Meshcat's standalone HTML atomically."""
+    rig.visualizer.StopRecording()
+    rig.visualizer.PublishRecording()
+    html = meshcat.StaticHtml()
+    fd, tmp = tempfile.mkstemp(prefix=".trial-", suffix=".html", dir=str(path.parent or "."))
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(html)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
