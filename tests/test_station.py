@@ -1,0 +1,105 @@
+"""The station diagram: port names and sizes, joint names, drivers, tactile sensing, torque limit."""
+import numpy as np
+import pytest
+from pydrake.geometry import Box
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlantConfig
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+import models
+from station.build import FLANGES, HAND_JOINTS, INPUT_PORTS, OUTPUT_PORTS, MakeStation, joint_position_names
+from station.drivers import HandDriver
+from station.scenario import load_scenario
+from station.sensors import TactileSensor
+
+
+@pytest.fixture(scope="module")
+def station():
+    return MakeStation(load_scenario(None, ["object_name=box"]))
+
+
+def test_port_names_and_sizes(station):
+    inputs = {station.get_input_port(i).get_name(): station.get_input_port(i).size()
+              for i in range(station.num_input_ports())}
+    outputs = {station.get_output_port(i).get_name() for i in range(station.num_output_ports())}
+    assert set(inputs) == set(INPUT_PORTS)
+    assert set(outputs) == set(OUTPUT_PORTS)
+    assert inputs == {"base_desired_state": 6, "lifter_desired_state": 2, "ur5_desired_state": 12,
+                      "hand_desired_state": 18, "hand_torque_limit": 9, "settle_damping": 1}
+    sizes = {n: station.GetOutputPort(n).size() for n in
+             ("joint_positions", "joint_velocities", "tactile_normal", "tactile_tangential",
+              "object_pose", "object_velocity")}
+    assert sizes == {"joint_positions": 19, "joint_velocities": 19, "tactile_normal": 9,
+                     "tactile_tangential": 9, "object_pose": 7, "object_velocity": 6}
+
+
+def test_joint_names_and_sensor_values(station):
+    plant = station.GetSubsystemByName("plant")
+    names = joint_position_names(plant)
+    assert names[:4] == ["mobile_base/base_planar/0", "mobile_base/base_planar/1",
+                         "mobile_base/base_planar/2", "lifter/lifter_joint"]
+    assert names[10:] == [f"dora_hand/{j}" for j in HAND_JOINTS]
+    context = station.CreateDefaultContext()
+    pc = plant.GetMyContextFromRoot(context)
+    ur5 = plant.GetModelInstanceByName("ur5")
+    q = np.array([0.1, -1.0, 1.2, -0.5, 0.3, 0.2])
+    plant.SetPositions(pc, ur5, q)
+    np.testing.assert_allclose(station.GetOutputPort("joint_positions").Eval(context)[4:10], q)
+    body = plant.GetBodyByName("box")
+    X = RigidTransform(RollPitchYaw(0.1, 0.2, 0.3), [0.7, 0.1, 0.5])
+    plant.SetFreeBodyPose(pc, body, X)
+    pose = station.GetOutputPort("object_pose").Eval(context)
+    np.testing.assert_allclose(pose[4:], X.translation())
+    np.testing.assert_allclose(np.abs(pose[:4]), np.abs(X.rotation().ToQuaternion().wxyz()), atol=1e-12)
+
+
+def test_hand_driver_clips_at_the_limit():
+    drv = HandDriver(2, kp=2.0, kd=0.1)
+    ctx = drv.CreateDefaultContext()
+    drv.get_input_port(0).FixValue(ctx, np.zeros(4))
+    drv.get_input_port(1).FixValue(ctx, np.array([1.0, 0.01, 0.0, 0.0]))
+    drv.get_input_port(2).FixValue(ctx, np.array([0.3, 0.3]))
+    np.testing.assert_allclose(drv.get_output_port().Eval(ctx), [0.3, 0.02])
+    drv.get_input_port(2).FixValue(ctx, np.array([0.0, 0.0]))
+    np.testing.assert_allclose(drv.get_output_port().Eval(ctx), [0.0, 0.0])
+
+
+def _squeeze(limit: float) -> float:
+    """Total tactile normal force when the hand (palm down, welded) squeezes a welded block."""
+    builder = DiagramBuilder()
+    plant, sg = AddMultibodyPlant(MultibodyPlantConfig(time_step=0.002, discrete_contact_approximation="lagged"),
+                                  builder)
+    parser = Parser(plant)
+    models.register_package(parser)
+    (hand,) = parser.AddModels(str(models.hand_sdf_path()))
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("palm", hand),
+                     RigidTransform(RollPitchYaw(np.pi, 0, 0), [0, 0, 0.3]))
+    # a block between the fingers, welded to the world (14 mm below the palm face)
+    plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform([0, 0, 0.3 - 0.03 - 0.014 - 0.04]),
+                                    Box(0.05, 0.05, 0.08), "block", CoulombFriction(0.5, 0.5))
+    plant.Finalize()
+    drv = builder.AddSystem(HandDriver(9, kp=2.0, kd=0.02))
+    builder.Connect(plant.get_state_output_port(hand), drv.get_input_port(0))
+    builder.Connect(drv.get_output_port(), plant.get_actuation_input_port(hand))
+    tac = builder.AddSystem(TactileSensor(plant, [plant.GetBodyByName(f).index() for f in FLANGES],
+                                          sg.model_inspector()))
+    builder.Connect(plant.get_contact_results_output_port(), tac.get_input_port(0))
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    close = np.zeros(18)
+    close[[0, 3, 6]] = 0.8  # proximal joints only: the straight fingers press the block's sides
+    drv.get_input_port(1).FixValue(drv.GetMyContextFromRoot(context), close)
+    drv.get_input_port(2).FixValue(drv.GetMyContextFromRoot(context), np.full(9, limit))
+    Simulator(diagram, context).AdvanceTo(0.6)
+    normal = tac.get_output_port(0).Eval(tac.GetMyContextFromRoot(context))
+    return float(normal.sum())
+
+
+def test_torque_limit_sets_the_squeeze_force():
+    """Contact force scales with the finger torque limit (the PD target lies far beyond contact)."""
+    f1, f2 = _squeeze(0.1), _squeeze(0.2)
+    assert f1 > 0.5
+    assert f2 / f1 == pytest.approx(2.0, rel=0.15)
+    assert _squeeze(0.0) == pytest.approx(0.0, abs=1e-6)

@@ -1,0 +1,106 @@
+"""One bin-picking trial end to end: outcomes decided by physics, determinism, CLI, recording."""
+import json
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from experiments import cli
+from station.outcome import Outcome
+from station.scenario import load_scenario
+from station.trial import run_trial
+
+#: the box, dropped upright, picked with top grasps only (approach axis pointing down)
+BOX_TOP = ["object_name=box", "planner=random", "object.drop_orientation=upright",
+           "selection.max_approach_z=-0.9"]
+
+
+@pytest.fixture(scope="module")
+def box_result():
+    return run_trial(load_scenario(None, BOX_TOP), 0)
+
+
+@pytest.mark.slow
+def test_box_top_grasp_is_success(box_result):
+    r = box_result
+    assert r.outcome is Outcome.SUCCESS, r.to_dict()
+    d = json.loads(json.dumps(r.to_dict()))
+    assert d["outcome"] == "success" and d["grasp_id"] is not None
+    assert d["grasp_metrics"]["expanded"]["force_closure"] is True
+    ph = d["phases"]
+    assert ph["settled"] < ph["close"] < ph["closed"] < ph["lifted"] < ph["arrive"] < ph["open"] < ph["end"]
+    assert d["slip"]["max_distance"] <= 0.015 and d["time_of_loss"] is None
+    assert d["tactile"]["flanges_in_contact_at_closed"] >= 2
+    assert 0.0 < d["sim_time"] < 20.0
+
+
+@pytest.mark.slow
+def test_same_seed_same_result(box_result):
+    again = run_trial(load_scenario(None, BOX_TOP), 0)
+    assert again.comparable() == box_result.comparable()
+
+
+@pytest.mark.slow
+def test_zero_finger_torque_fails_by_sliding():
+    s = load_scenario(None, BOX_TOP + ["hand.finger_torque_limit={low: 0.0, high: 0.0}"])
+    r = run_trial(s, 0)
+    assert r.outcome is Outcome.FAIL_SLIDING, r.to_dict()
+    assert r.time_of_loss is not None  # the hand left without it
+    assert np.linalg.norm(np.array(r.final_object_position[:2]) - [0.45, -0.52]) > 0.2  # not at the tray
+
+
+def test_unreachable_object_is_motion_planning_failure():
+    s = load_scenario(None, BOX_TOP + ["workcell.base_x=-2.5"])
+    r = run_trial(s, 0)
+    assert r.outcome is Outcome.FAIL_MOTION_PLANNING, r.to_dict()
+    assert r.grasp_id is None and r.candidates > 0
+    assert set(r.rejections) == {"grasp_ik_out_of_reach"}
+
+
+def test_broken_simulation_is_error_not_exception():
+    s = load_scenario(None, BOX_TOP + ["thresholds.max_speed=1e-9"])  # any motion counts as divergence
+    r = run_trial(s, 0)
+    assert r.outcome is Outcome.ERROR
+    assert "diverged" in r.diagnostics
+
+
+def test_cli_bad_override_is_usage_error(capsys):
+    assert cli.main(["trial", "--object", "box", "--set", "plant.nope=1"]) == 2
+    err = capsys.readouterr().err
+    assert "plant.nope" in err and "Traceback" not in err
+
+
+def _chromium():
+    exe = shutil.which("chromium") or shutil.which("chromium-browser")
+    if exe is None and shutil.which("apt-get"):
+        subprocess.run(["apt-get", "install", "-y", "-q", "chromium"], capture_output=True, timeout=600)
+        exe = shutil.which("chromium")
+    return exe
+
+
+def test_recorded_html_shows_the_robot(tmp_path, capsys):
+    exe = _chromium()
+    if exe is None:
+        pytest.skip("chromium is not installed and could not be installed with apt-get")
+    out = tmp_path / "trial.html"
+    # a short trial (unreachable: settle only) is enough to show the whole station
+    assert cli.main(["trial", "--seed", "0", "--record", str(out)] + sum(
+        (["--set", o] for o in BOX_TOP + ["workcell.base_x=-2.5"]), [])) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["outcome"] == "fail_motion_planning"
+    assert out.stat().st_size > 10_000
+    shot = tmp_path / "shot.png"
+    subprocess.run([exe, "--headless", "--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+                    "--window-size=800,600", "--virtual-time-budget=10000", f"--screenshot={shot}",
+                    out.as_uri()], capture_output=True, timeout=180)
+    assert shot.exists(), "chromium wrote no screenshot"
+    import matplotlib.image
+
+    img = matplotlib.image.imread(str(shot))[..., :3]
+    colors = np.unique((img * 255).astype(np.uint8).reshape(-1, 3), axis=0)
+    assert img.std() > 0.03 and len(colors) > 50, "blank page"
+    # the robot's grey links are in the middle of the picture, not just the floor/sky gradient
+    centre = img[200:400, 300:500]
+    assert centre.std() > 0.05
