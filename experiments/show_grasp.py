@@ -77,6 +77,10 @@ def render_html(db, grasp, mesh) -> str:
         s, e = _cone_segments(c.p_OC, c.n_O, kap, mp["mu"], mp["k"], expanded=True)
         meshcat.SetLineSegments(f"cones/expanded/{i}", s, e, 2.0, Rgba(0.9, 0.1, 0.1, 1))
     diagram.ForcedPublish(ctx)
+    target = np.asarray(mesh.bounds, float).mean(axis=0)
+    meshcat.SetProperty("/Grid", "visible", False)
+    meshcat.SetProperty("/Axes", "visible", False)
+    meshcat.SetCameraPose(target + np.array([0.22, -0.22, 0.18]), target)
     return meshcat.StaticHtml()
 
 
