@@ -33,6 +33,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "fig10": ("experiments.fig10", "reproduce Fig. 10 (quality distributions of both planners)"),
     "bench-planners": ("experiments.bench_planners", "benchmark NC vs random planner speed side by side"),
     "trial": ("experiments.trial_cli", "run one bin-picking trial in the Drake station"),
+    "bench-trial": ("experiments.bench_trial", "benchmark full trials: wall time and real-time factor per plant config"),
     "table2": ("experiments.table2", "Monte Carlo bin-picking campaign reproducing Table II"),
     "bench-campaign": ("experiments.bench_campaign", "benchmark campaign throughput with 1 and 2 workers (parallel efficiency)"),
 }

@@ -1,0 +1,80 @@
+"""``ncgrasp bench-trial``: wall time and real-time factor of full trials, per plant configuration.
+
+Runs the same fixed seeds under each configuration side by side in one
+process (each configuration builds its diagram once, outside the timing, as a
+campaign worker does) and prints, per configuration: mean wall time per trial,
+mean simulated time, the real-time factor (simulated time / wall time spent in
+the simulator, and over the whole trial), and whether the outcomes equal those
+of the first (reference) configuration.
+
+Example
+-------
+ncgrasp bench-trial --object box --planner random --seeds 0,1,2 \\
+    --set object.drop_orientation=upright --set selection.max_approach_z=-0.9
+"""
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+from experiments.errors import UsageError
+
+#: name -> scenario overrides (the first is the reference)
+CONFIGS = {
+    "hydro_2ms": ["plant.time_step=0.002"],
+    "hydro_4ms": ["plant.time_step=0.004"],   # the default scenario
+    "point_4ms": ["plant.time_step=0.004", "plant.contact_model=point"],
+}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--object", default="box")
+    parser.add_argument("--planner", default="random", choices=["nc", "random"])
+    parser.add_argument("--seeds", default="0,1,2", help="comma-separated trial seeds (default 0,1,2)")
+    parser.add_argument("--configs", default=",".join(CONFIGS),
+                        help=f"comma-separated subset of {', '.join(CONFIGS)}")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="scenario override applied to every configuration (repeatable)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from station.scenario import ScenarioError, load_scenario
+    from station.trial import get_rig, run_trial
+
+    try:
+        seeds = [int(x) for x in args.seeds.split(",") if x.strip()]
+    except ValueError:
+        raise UsageError(f"--seeds must be comma-separated integers, got {args.seeds!r}") from None
+    names = [n.strip() for n in args.configs.split(",") if n.strip()]
+    unknown = [n for n in names if n not in CONFIGS]
+    if unknown or not names or not seeds:
+        raise UsageError(f"unknown or empty --configs {unknown or names}; choose from {', '.join(CONFIGS)}")
+    base = [f"object_name={args.object}", f"planner={args.planner}", *args.overrides]
+    rows = []
+    reference = None
+    for name in names:
+        try:
+            scenario = load_scenario(None, base + CONFIGS[name])
+        except ScenarioError as exc:
+            raise UsageError(str(exc)) from None
+        t0 = time.perf_counter()
+        get_rig(scenario)
+        build = time.perf_counter() - t0
+        results = [run_trial(scenario, seed) for seed in seeds]
+        outcomes = [r.outcome.value for r in results]
+        wall = [r.wall["total"] for r in results]
+        sim = [r.sim_time for r in results]
+        sim_wall = [r.wall.get("simulate", 0.0) for r in results]
+        if reference is None:
+            reference = outcomes
+        rows.append((name, build, statistics.mean(wall), max(wall), statistics.mean(sim),
+                     sum(sim) / max(sum(sim_wall), 1e-9), sum(sim) / max(sum(wall), 1e-9),
+                     outcomes, outcomes == reference))
+    print(f"object={args.object} planner={args.planner} seeds={seeds} overrides={args.overrides}")
+    print(f"{'config':<10} {'build s':>7} {'wall/trial s':>12} {'max s':>6} {'sim s':>6} "
+          f"{'RTF sim':>7} {'RTF trial':>9}  same-as-ref  outcomes")
+    for name, build, w, wmax, s, rtf_sim, rtf_all, outcomes, same in rows:
+        print(f"{name:<10} {build:7.2f} {w:12.2f} {wmax:6.2f} {s:6.2f} {rtf_sim:7.2f} {rtf_all:9.2f}  "
+              f"{str(same):<11}  {' '.join(outcomes)}")
+    return 0
