@@ -16,7 +16,6 @@ no Drake and no per-point mesh query runs in the inner loop.
 from __future__ import annotations
 
 import enum
-import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -106,27 +105,23 @@ class ObjectGeometry:
     sdf: SignedDistanceGrid
 
 
-@functools.lru_cache(maxsize=16)
-def _prepare_cached(sha: str, spacing: float, mesh_ref: tuple) -> ObjectGeometry:
-    mesh = mesh_ref[0]
-    return ObjectGeometry(mesh=mesh, sha256=sha, sdf=SignedDistanceGrid.build(mesh, spacing=spacing))
-
-
-class _Ref(tuple):
-    """A 1-tuple whose hash/equality ignore its content (lru_cache keys on the sha)."""
-
-    def __hash__(self):
-        return 0
-
-    def __eq__(self, other):
-        return isinstance(other, _Ref)
+#: in-process cache of prepared objects, keyed by (mesh sha256, grid spacing); oldest dropped first
+_PREPARED: dict = {}
+_PREPARED_MAX = 16
 
 
 def prepare_object(mesh: trimesh.Trimesh, params: ClosingParams | None = None) -> ObjectGeometry:
     """Validate a mesh and build (or fetch from the in-process cache) its SDF grid."""
     params = params or ClosingParams()
     validate_mesh(mesh)
-    return _prepare_cached(mesh_sha256(mesh), params.grid_spacing, _Ref((mesh,)))
+    key = (mesh_sha256(mesh), float(params.grid_spacing))
+    obj = _PREPARED.get(key)
+    if obj is None:
+        obj = ObjectGeometry(mesh=mesh, sha256=key[0], sdf=SignedDistanceGrid.build(mesh, spacing=key[1]))
+        if len(_PREPARED) >= _PREPARED_MAX:
+            _PREPARED.pop(next(iter(_PREPARED)))
+        _PREPARED[key] = obj
+    return obj
 
 
 def open_hand_clearance(hand: HandModel, obj: ObjectGeometry, X_OH: np.ndarray, q: np.ndarray,

@@ -89,16 +89,7 @@ class NCPlanner(GraspSampler):
         self._pad_n = pad_n
         self._p_touch = p_pad + reach * tip          # in the flange frame
         self._line = np.cross(tip, pad_n)            # touch line direction, in the flange frame
-        self._q_open = np.array([self._open_q()])
-
-    def _open_q(self) -> np.ndarray:
-        try:
-            from models.dora_hand import open_configuration
-
-            oc = open_configuration()
-            return np.array([oc.get(n, 0.0) for n in self.hand.joint_names])
-        except Exception:  # a user-given hand: proximal joints at 0
-            return np.zeros(self.hand.n_q)
+        self._q_open = self.open_preshape()[None, :]
 
     def applicable(self) -> str | None:
         if len(self.edges) == 0:

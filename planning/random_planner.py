@@ -54,9 +54,7 @@ class RandomPlanner(GraspSampler):
         self._center = 0.5 * (self.mesh.bounds[0] + self.mesh.bounds[1])
         self._half = 0.5 * (self.mesh.bounds[1] - self.mesh.bounds[0])
         self._verts = np.asarray(self.mesh.convex_hull.vertices, dtype=float)
-        from planning.nc_planner import NCPlanner  # the same open pre-shape as the NC planner
-
-        self._q_open = NCPlanner._open_q(self)
+        self._q_open = self.open_preshape()
 
     def planner_config(self) -> dict:
         return {"standoff": list(self.rand.standoff), "aim_jitter": self.rand.aim_jitter}

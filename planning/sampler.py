@@ -190,6 +190,19 @@ class GraspSampler(abc.ABC):
         self.hand = hand if hand is not None else load_hand_model()
         self.com = np.asarray(self.mesh.center_mass if com is None else com, dtype=float)
 
+    def open_preshape(self) -> np.ndarray:
+        """The hand's open pre-shape (n_q,), from :func:`models.dora_hand.open_configuration`
+        for the shipped hand; all joints at 0 for a hand with other joint names."""
+        try:
+            from models.dora_hand import open_configuration
+
+            oc = open_configuration()
+        except ImportError:  # pragma: no cover - models always ships with planning
+            oc = {}
+        if set(self.hand.joint_names) <= set(oc):
+            return np.array([oc[n] for n in self.hand.joint_names], dtype=float)
+        return np.zeros(self.hand.n_q)
+
     def applicable(self) -> str | None:
         """None if the planner can run on this mesh, else the reason it cannot."""
         return None
