@@ -150,6 +150,10 @@ def open_hand_clearance(hand: HandModel, obj: ObjectGeometry, X_OH: np.ndarray, 
     return best
 
 
+#: sweep steps evaluated per chunk (poses that touched leave the sweep between chunks)
+_SWEEP_CHUNK = 4
+
+
 def _link_gaps(obj, X_OH, chain, Q, links):
     """Min signed distance per link: Q (b, A, k) -> (b, A, len(links))."""
     X_HB = chain.link_poses(Q)                      # (b, A, k, 4, 4)
@@ -175,10 +179,32 @@ def _close_one_finger(obj, X_OH, chain, q0, params):
         t = np.linspace(0.0, 1.0, max(n_steps, 2))
         Q = np.repeat(q[act, None, :], len(t), axis=1)
         Q[:, :, s] = q[act, s, None] + span[:, None] * t[None, :]
-        D = _link_gaps(obj, X_OH[act], chain, Q, links)           # (b, A, L)
-        hit = (D <= 0.0).any(axis=2)                               # (b, A)
-        any_hit = hit.any(axis=1)
-        first = np.where(any_hit, hit.argmax(axis=1), len(t) - 1)
+        # sweep in chunks of angles; a pose leaves the sweep at its first touching step
+        nb, L = len(act), len(links)
+        any_hit = np.zeros(nb, dtype=bool)
+        first = np.full(nb, len(t) - 1)
+        D_hit = np.zeros((nb, L))
+        D_prev = np.zeros((nb, L))
+        D_last = np.zeros((nb, L))
+        for c0 in range(0, len(t), _SWEEP_CHUNK):
+            live = np.flatnonzero(~any_hit)
+            if len(live) == 0:
+                break
+            c1 = min(c0 + _SWEEP_CHUNK, len(t))
+            Dc = _link_gaps(obj, X_OH[act[live]], chain, Q[live, c0:c1], links)   # (b', c, L)
+            hit = (Dc <= 0.0).any(axis=2)
+            h = hit.any(axis=1)
+            fa = hit.argmax(axis=1)
+            hl = live[h]
+            any_hit[hl] = True
+            first[hl] = c0 + fa[h]
+            D_hit[hl] = Dc[h, fa[h]]
+            rows_h = np.flatnonzero(h)
+            inside = fa[h] > 0                       # the step before the touch is in this chunk
+            D_prev[hl[inside]] = Dc[rows_h[inside], fa[h][inside] - 1]
+            at_start = hl[~inside]                   # touch at the chunk's first step
+            D_prev[at_start] = D_last[at_start] if c0 > 0 else Dc[rows_h[~inside], 0]
+            D_last[live] = Dc[:, -1]
         # no touch: joint s reaches its limit and the next joint closes
         free = act[~any_hit]
         q[free, s] = chain.upper[s]
@@ -191,9 +217,9 @@ def _close_one_finger(obj, X_OH, chain, q0, params):
             at0 = a == 0
             a_prev = np.maximum(a - 1, 0)
             lo_t, hi_t = Q[hb, a_prev, s], Q[hb, a, s]
-            d_lo = D[hb, a_prev].min(axis=1)
-            d_hi = D[hb, a].min(axis=1)
-            lnk = D[hb, a].argmin(axis=1)
+            d_lo = D_prev[hb].min(axis=1)
+            d_hi = D_hit[hb].min(axis=1)
+            lnk = D_hit[hb].argmin(axis=1)
             ref = np.flatnonzero(~at0)
             for _ in range(params.refine_iters if len(ref) else 0):
                 den = d_lo[ref] - d_hi[ref]
