@@ -6,7 +6,10 @@ fresh temporary directory, and prints trials per minute for both and the
 parallel efficiency ``(rate_2 / rate_1) / 2`` (goal >= 0.85).  Wall times
 include worker start-up (interpreter, Drake import, first diagram build), as
 a user experiences them (report writing afterwards is excluded); the mean per-trial wall time inside the workers is
-printed too.  Both runs must give identical outcomes (checked and printed).
+printed too, with the worker CPU time per trial and the machine's load
+average (on a shared machine, other processes take cores and lower the
+efficiency; the CPU time shows whether the trials themselves got slower).
+Both runs must give identical outcomes (checked and printed).
 
 Usage::
 
@@ -19,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import tempfile
 from pathlib import Path
@@ -59,24 +63,30 @@ def run(args: argparse.Namespace) -> int:
             wall = res.trials_wall_s  # executing the trials; reports written afterwards excluded
             n = len(res.rows)
             per_trial = [r["wall_time_s"] for r in res.rows if r.get("wall_time_s") is not None]
+            cpu = [r["cpu_time_s"] for r in res.rows if r.get("cpu_time_s") is not None]
             k = {row_key(r)[:3] for r in res.rows}
             same = keys is None or k == keys
             keys = k if keys is None else keys
             results.append({"workers": w, "trials": n, "wall_s": wall, "trials_per_min": 60 * n / wall,
                             "mean_trial_wall_s": sum(per_trial) / max(1, len(per_trial)),
+                            "mean_trial_cpu_s": sum(cpu) / max(1, len(cpu)),
+                            "load_avg_1min_after": os.getloadavg()[0],
                             "errors": sum(r["outcome"] == "error" for r in res.rows),
                             "outcomes_identical_to_first": same})
     base = results[0]
     print(f"bench-campaign: {base['trials']} trials ({len(args.objects)} objects x "
           f"{len(args.planners)} planners x {args.trials}), seed {args.seed}, trial fn {args.trial_fn}")
-    print(f"{'workers':>7} {'wall s':>8} {'trials/min':>10} {'mean trial s':>12} {'speed-up':>8} "
-          f"{'efficiency':>10} {'errors':>6} same-outcomes")
+    print(f"{'workers':>7} {'wall s':>8} {'trials/min':>10} {'mean trial s':>12} {'cpu s':>6} "
+          f"{'speed-up':>8} {'efficiency':>10} {'errors':>6} {'load':>5} same-outcomes")
     for r in results:
         r["speedup"] = r["trials_per_min"] / base["trials_per_min"]
         r["efficiency"] = r["speedup"] * base["workers"] / r["workers"]
         print(f"{r['workers']:>7} {r['wall_s']:>8.1f} {r['trials_per_min']:>10.2f} "
-              f"{r['mean_trial_wall_s']:>12.2f} {r['speedup']:>8.2f} {r['efficiency']:>10.1%} "
-              f"{r['errors']:>6} {r['outcomes_identical_to_first']}")
+              f"{r['mean_trial_wall_s']:>12.2f} {r['mean_trial_cpu_s']:>6.2f} {r['speedup']:>8.2f} "
+              f"{r['efficiency']:>10.1%} {r['errors']:>6} {r['load_avg_1min_after']:>5.2f} "
+              f"{r['outcomes_identical_to_first']}")
+    print(f"machine: {os.cpu_count()} cores; 'load' = 1-min load average after each run (other "
+          "processes on the machine compete for the cores); 'cpu s' = worker CPU time per trial")
     if args.json is not None:
         args.json.write_text(json.dumps(results, indent=2) + "\n")
     return 0

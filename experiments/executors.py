@@ -51,6 +51,9 @@ DEFAULT_TIMEOUT_S = 900.0
 
 _STDERR_TAIL_BYTES = 4000
 
+#: Thread-count variables set to 1 in workers unless the user set them.
+_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
 
 def _child_env() -> dict[str, str]:
     """The parent's environment with its import path, so children import the
@@ -59,6 +62,10 @@ def _child_env() -> dict[str, str]:
     paths = [os.path.abspath(p) if p else os.getcwd() for p in sys.path]
     env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(paths))
     env.setdefault("PYTHONFAULTHANDLER", "1")
+    # One compute thread per worker process: the pool provides the
+    # parallelism; nested BLAS/OpenMP threads would oversubscribe the cores.
+    for var in _THREAD_VARS:
+        env.setdefault(var, "1")
     return env
 
 

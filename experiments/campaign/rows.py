@@ -148,18 +148,21 @@ def row_from_output(spec: TrialSpec, output: Any, wall_time_s: float) -> dict[st
 
 def execute_trial(fn: TrialFunction, spec: TrialSpec) -> dict[str, Any]:
     """Run one trial; never raises (exceptions become ``error`` rows)."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
         output = fn(spec)
     except Exception as exc:  # noqa: BLE001 - isolation is the point
-        return error_row(spec, "exception", f"{type(exc).__name__}: {exc}",
-                         detail=traceback.format_exc(), wall_time_s=time.perf_counter() - t0)
-    wall = time.perf_counter() - t0
-    try:
-        return row_from_output(spec, output, wall)
-    except (TypeError, ValueError) as exc:
-        return error_row(spec, "invalid_output", f"{type(exc).__name__}: {exc}",
-                         detail=traceback.format_exc(), wall_time_s=wall)
+        row = error_row(spec, "exception", f"{type(exc).__name__}: {exc}",
+                        detail=traceback.format_exc(), wall_time_s=time.perf_counter() - t0)
+    else:
+        wall = time.perf_counter() - t0
+        try:
+            row = row_from_output(spec, output, wall)
+        except (TypeError, ValueError) as exc:
+            row = error_row(spec, "invalid_output", f"{type(exc).__name__}: {exc}",
+                            detail=traceback.format_exc(), wall_time_s=wall)
+    row["cpu_time_s"] = time.process_time() - c0  # this process's CPU time for the trial
+    return row
 
 
 def row_key(row: Mapping[str, Any]) -> tuple:
