@@ -38,6 +38,9 @@ class IkStatus(str, enum.Enum):
     SOLVED = "solved"
     NO_SOLUTION = "no_solution"
     OUT_OF_REACH = "out_of_reach"
+    #: the end-effector itself, at the target pose, hits a static obstacle (no arm
+    #: configuration can help, so no further seeds are tried)
+    EE_COLLISION = "ee_collision"
 
 
 @dataclass(frozen=True)
@@ -127,10 +130,15 @@ class ArmIk:
         are rejected without solving (a cheap necessary condition).
     reach : float, optional
         m.
+    ee_geometries, static_geometries : iterable of GeometryId, optional
+        When given: if the end-effector's geometries, at the target pose,
+        penetrate a static geometry by more than ``min_distance``, the solve
+        stops with ``EE_COLLISION`` (the pose itself is infeasible).
     """
 
     def __init__(self, plant, active_joints: Sequence, ee_frame, config: IkConfig,
-                 reach_origin_frame=None, reach: Optional[float] = None):
+                 reach_origin_frame=None, reach: Optional[float] = None,
+                 ee_geometries=None, static_geometries=None):
         self._plant = plant
         self._joints = list(active_joints)
         for j in self._joints:
@@ -141,6 +149,8 @@ class ArmIk:
         self._config = config
         self._reach_frame = reach_origin_frame
         self._reach = reach
+        self._ee_geoms = set(ee_geometries or ())
+        self._static_geoms = set(static_geometries or ())
         lower = np.array([j.position_lower_limits()[0] for j in self._joints])
         upper = np.array([j.position_upper_limits()[0] for j in self._joints])
         revolute = np.array([j.type_name() == "revolute" for j in self._joints])
@@ -220,6 +230,9 @@ class ArmIk:
         for guess in guesses:
             res = self._solve_once(plant_context, q_full, X_WE, q_current, guess, collision=False)
             if res is not None and collision:
+                if self._ee_blocked(plant_context, res.q_active):
+                    self._plant.SetPositions(plant_context, q_full)
+                    return IkResult(IkStatus.EE_COLLISION, None)
                 if self.min_distance(plant_context, res.q_active) < cfg.min_distance - 1e-6:
                     # the unconstrained solution collides: repair it with the distance constraint
                     res = self._solve_once(plant_context, q_full, X_WE, q_current, res.q_active, collision=True)
@@ -228,6 +241,22 @@ class ArmIk:
                 break
         self._plant.SetPositions(plant_context, q_full)
         return best if best is not None else IkResult(IkStatus.NO_SOLUTION, None)
+
+    def _ee_blocked(self, plant_context, q_active) -> bool:
+        """Whether an end-effector geometry penetrates a static geometry at ``q_active``."""
+        if not self._ee_geoms or not self._static_geoms:
+            return False
+        q = self._plant.GetPositions(plant_context)
+        q[self._idx] = q_active
+        self._plant.SetPositions(plant_context, q)
+        query = self._plant.get_geometry_query_input_port().Eval(plant_context)
+        for pair in query.ComputeSignedDistancePairwiseClosestPoints(self._config.min_distance):
+            if pair.distance >= 0.0:
+                continue
+            a, b = pair.id_A, pair.id_B
+            if (a in self._ee_geoms and b in self._static_geoms) or (b in self._ee_geoms and a in self._static_geoms):
+                return True
+        return False
 
     def _wrap_near(self, q_sol: np.ndarray, q_ref: np.ndarray) -> np.ndarray:
         """Shift revolute angles by multiples of 2 pi (same pose) to lie nearest ``q_ref``,

@@ -191,15 +191,11 @@ class PickPlanner:
         self.hand_lower = np.array([j.position_lower_limits()[0] for j in self._hand_joints])
         self.hand_upper = np.array([j.position_upper_limits()[0] for j in self._hand_joints])
         ik_cfg = scenario.ik
-        self._ik = ArmIk(plant, joints, plant.GetFrameByName("palm", self._hand),
-                         IkConfig(position_tolerance=ik_cfg.position_tolerance,
-                                  orientation_tolerance=math.radians(ik_cfg.orientation_tolerance_deg),
-                                  min_distance=ik_cfg.min_distance,
-                                  influence_distance=ik_cfg.influence_distance,
-                                  num_seeds=ik_cfg.num_seeds),
-                         reach_origin_frame=plant.GetFrameByName("shoulder_link", self._ur5),
-                         reach=1.05)
-        self._ik.lock_inactive(context)
+        self._ik_config = IkConfig(position_tolerance=ik_cfg.position_tolerance,
+                                   orientation_tolerance=math.radians(ik_cfg.orientation_tolerance_deg),
+                                   min_distance=ik_cfg.min_distance,
+                                   influence_distance=ik_cfg.influence_distance,
+                                   num_seeds=ik_cfg.num_seeds)
         self.active_joints = joints
         self.last_line_failure = ""
         self.last_collision = ("", "")
@@ -230,6 +226,15 @@ class PickPlanner:
         self._finger_geoms = [gid for bi in plant.GetBodyIndices(self._hand)
                               if plant.get_body(bi).name().startswith("finger")
                               for gid in plant.GetCollisionGeometriesForBody(plant.get_body(bi))]
+        static = [gid for name in ("bin", "tray", "floor")
+                  for bi in plant.GetBodyIndices(plant.GetModelInstanceByName(name))
+                  for gid in plant.GetCollisionGeometriesForBody(plant.get_body(bi))]
+        hand_ids = [gid for bi in plant.GetBodyIndices(self._hand)
+                    for gid in plant.GetCollisionGeometriesForBody(plant.get_body(bi))]
+        self._ik = ArmIk(plant, joints, plant.GetFrameByName("palm", self._hand), self._ik_config,
+                         reach_origin_frame=plant.GetFrameByName("shoulder_link", self._ur5), reach=1.05,
+                         ee_geometries=hand_ids, static_geometries=static)
+        self._ik.lock_inactive(context)
         manager = scene_graph.collision_filter_manager(scene_graph_context)
         manager.Apply(CollisionFilterDeclaration().ExcludeBetween(hand_geoms, obj_set))
         # fingers may touch the bin floor (torque-limited, compliant pads): checked explicitly
