@@ -152,6 +152,8 @@ def open_hand_clearance(hand: HandModel, obj: ObjectGeometry, X_OH: np.ndarray, 
 
 #: sweep steps evaluated per chunk (poses that touched leave the sweep between chunks)
 _SWEEP_CHUNK = 4
+#: fewest poses for which the sweep is chunked
+_CHUNK_MIN_POSES = 24
 
 
 def _link_gaps(obj, X_OH, chain, Q, links):
@@ -186,11 +188,13 @@ def _close_one_finger(obj, X_OH, chain, q0, params):
         D_hit = np.zeros((nb, L))
         D_prev = np.zeros((nb, L))
         D_last = np.zeros((nb, L))
-        for c0 in range(0, len(t), _SWEEP_CHUNK):
+        # small batches: one chunk (the per-chunk overhead would outweigh the saving)
+        chunk = _SWEEP_CHUNK if nb >= _CHUNK_MIN_POSES else len(t)
+        for c0 in range(0, len(t), chunk):
             live = np.flatnonzero(~any_hit)
             if len(live) == 0:
                 break
-            c1 = min(c0 + _SWEEP_CHUNK, len(t))
+            c1 = min(c0 + chunk, len(t))
             Dc = _link_gaps(obj, X_OH[act[live]], chain, Q[live, c0:c1], links)   # (b', c, L)
             hit = (Dc <= 0.0).any(axis=2)
             h = hit.any(axis=1)
