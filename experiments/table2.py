@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import collections
+import dataclasses
 import os
 import sys
 import tempfile
@@ -64,6 +65,9 @@ class CampaignConfig:
     timeout_s : per-trial wall-time limit (s).
     trial_fn : ``"module:function"`` trial function (the seam).
     overrides : scenario overrides applied to every trial.
+    grasp_db_dir : if given, cell (object, planner) uses the database file
+        ``grasp_db_dir/{object}-{planner}.json`` (override ``grasp_db=...``)
+        instead of the user cache — pins the databases (regression trials).
     """
 
     objects: tuple[str, ...] = DEFAULT_OBJECTS
@@ -79,6 +83,7 @@ class CampaignConfig:
     trial_fn: str = DEFAULT_TRIAL_FN
     overrides: tuple[str, ...] = field(default_factory=tuple)
     connect_timeout_s: float = 10.0
+    grasp_db_dir: Path | None = None
 
 
 def validate_config(cfg: CampaignConfig) -> None:
@@ -110,7 +115,29 @@ def validate_config(cfg: CampaignConfig) -> None:
     for o in cfg.overrides:
         if "=" not in o:
             raise UsageError(f"override {o!r} is not key=value")
+        if cfg.grasp_db_dir is not None and o.startswith("grasp_db="):
+            raise UsageError("--grasp-db-dir and --set grasp_db=... exclude each other")
+    if cfg.grasp_db_dir is not None:
+        for obj in cfg.objects:
+            for pl in cfg.planners:
+                p = grasp_db_path(cfg.grasp_db_dir, obj, pl)
+                if not p.is_file():
+                    raise UsageError(f"--grasp-db-dir: missing grasp database {p}")
     _check_writable(cfg.out)
+
+
+def grasp_db_path(directory: Path, object_name: str, planner: str) -> Path:
+    """Where ``--grasp-db-dir`` expects the database of one cell."""
+    return Path(directory).resolve() / f"{object_name}-{planner}.json"
+
+
+def campaign_specs(cfg: CampaignConfig) -> list[TrialSpec]:
+    """The campaign's trial specs, with the per-cell database override if pinned."""
+    specs = make_specs(cfg.objects, cfg.planners, cfg.n_trials, cfg.master_seed, cfg.overrides)
+    if cfg.grasp_db_dir is None:
+        return specs
+    return [dataclasses.replace(s, overrides=s.overrides + (
+        f"grasp_db={grasp_db_path(cfg.grasp_db_dir, s.object_name, s.planner)}",)) for s in specs]
 
 
 def _check_writable(out: Path) -> None:
@@ -198,7 +225,7 @@ def run_campaign(cfg: CampaignConfig, progress: bool = True) -> CampaignRun:
 
     validate_config(cfg)
     t0 = time.perf_counter()
-    specs = make_specs(cfg.objects, cfg.planners, cfg.n_trials, cfg.master_seed, cfg.overrides)
+    specs = campaign_specs(cfg)
     log_path = cfg.out / LOG_NAME
     done = _load_previous(cfg, specs, log_path)
     todo = [s for s in specs if s.trial_id not in done]
@@ -206,7 +233,7 @@ def run_campaign(cfg: CampaignConfig, progress: bool = True) -> CampaignRun:
     tally: dict[str, collections.Counter] = {c: collections.Counter() for c in cells}
     for row in done.values():
         tally[f"{row['object_name']}/{row['planner']}"][row["outcome"]] += 1
-    if todo and cfg.trial_fn == DEFAULT_TRIAL_FN:
+    if todo and cfg.trial_fn == DEFAULT_TRIAL_FN and cfg.grasp_db_dir is None:
         from experiments.campaign.station_adapter import prepare_campaign
 
         prepare_campaign(cfg.objects, cfg.planners, cfg.overrides)
@@ -243,7 +270,8 @@ def write_outputs(cfg: CampaignConfig, rows: list[dict[str, Any]]) -> tuple[dict
     from experiments.campaign.plot import plot_table2
     from experiments.campaign.report import summarize, table2_csv, table2_markdown, write_atomic, write_json
 
-    campaign = {"n_trials": cfg.n_trials, "master_seed": cfg.master_seed, "trial_fn": cfg.trial_fn,
+    campaign = {"grasp_db_dir": None if cfg.grasp_db_dir is None else str(cfg.grasp_db_dir),
+                "n_trials": cfg.n_trials, "master_seed": cfg.master_seed, "trial_fn": cfg.trial_fn,
                 "overrides": list(cfg.overrides), "n_rows": len(rows),
                 "complete": len(rows) == cfg.n_trials * len(cfg.objects) * len(cfg.planners),
                 "seed_pairing": "NC and random trials with the same index share one seed"}
@@ -284,6 +312,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="per-trial wall-time limit; a trial over it is an error (default: 900)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="scenario override applied to every trial of both planners")
+    parser.add_argument("--grasp-db-dir", type=Path, default=None, metavar="DIR",
+                        help="use DIR/{object}-{planner}.json as grasp databases instead of the user cache")
     parser.add_argument("--trial-fn", default=DEFAULT_TRIAL_FN, metavar="MODULE:FUNCTION",
                         help="trial function (default: the Drake station); the engine's seam")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -294,7 +324,8 @@ def run(args: argparse.Namespace) -> int:
                          n_trials=args.trials, master_seed=args.seed, out=args.out,
                          workers=args.workers, executor=args.executor, scheduler=args.scheduler,
                          resume=args.resume, timeout_s=args.timeout, trial_fn=args.trial_fn,
-                         overrides=tuple(args.overrides), connect_timeout_s=args.connect_timeout)
+                         overrides=tuple(args.overrides), connect_timeout_s=args.connect_timeout,
+                         grasp_db_dir=args.grasp_db_dir)
     res = run_campaign(cfg, progress=not args.no_progress)
     n_err = sum(r["outcome"] == "error" for r in res.rows)
     names = ", ".join(str(p) for p in res.outputs.values())

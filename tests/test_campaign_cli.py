@@ -30,6 +30,7 @@ def _err(capsys):
     (["--timeout", "0"], "--timeout must be > 0"),
     (["--executor", "dask"], "needs --scheduler"),
     (["--set", "novalue"], "not key=value"),
+    (["--grasp-db-dir", "/nonexistent-dir"], "missing grasp database"),
 ])
 def test_bad_arguments_exit_2_with_one_line(tmp_path, capsys, args, needle):
     # unknown objects are checked against the models package only for the
