@@ -299,15 +299,31 @@ def _perceive(X_WO: RigidTransform, drawn: dict) -> RigidTransform:
 # --------------------------------------------------------------------------- #
 # grasp database
 # --------------------------------------------------------------------------- #
+_DATABASES: dict = {}
+
+
 def load_database(scenario: Scenario):
-    """The grasp database of ``scenario`` (file, or the user cache built on first use)."""
-    if scenario.grasp_db is not None:
-        from planning.grasp_db import GraspDatabase
+    """The grasp database of ``scenario`` (file, or the user cache built on first use).
 
-        return GraspDatabase.load(scenario.grasp_db)
-    from planning.grasp_cache import get_or_build
+    Loaded once per process and kept (databases are immutable), so repeated
+    trials neither re-plan nor re-read them.
+    """
+    key = ("file", scenario.grasp_db) if scenario.grasp_db is not None else (
+        "cache", scenario.object_name, scenario.planner)
+    db = _DATABASES.get(key)
+    if db is None:
+        if scenario.grasp_db is not None:
+            from planning.grasp_db import GraspDatabase
 
-    return get_or_build(scenario.object_name, scenario.planner)
+            db = GraspDatabase.load(scenario.grasp_db)
+        else:
+            from planning.grasp_cache import get_or_build
+
+            db = get_or_build(scenario.object_name, scenario.planner)
+        if db.header.object != scenario.object_name:
+            raise ValueError(f"grasp database is for {db.header.object!r}, not {scenario.object_name!r}")
+        _DATABASES[key] = db
+    return db
 
 
 # --------------------------------------------------------------------------- #
