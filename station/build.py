@@ -45,7 +45,7 @@ from pydrake.systems.primitives import Adder, MatrixGain
 import models
 import models.objects
 from station.command import SettleDamper
-from station.drivers import HandDriver, actuation_embedding, actuator_selection
+from station.drivers import HandDriver, actuator_selection
 from station.scenario import Scenario
 from station.sensors import TactileSensor
 

@@ -82,21 +82,6 @@ def actuator_selection(plant, model_instances) -> np.ndarray:
     return S
 
 
-def actuation_embedding(plant, model_instance) -> np.ndarray:
-    """Matrix E (nu, n_i): the model instance's actuation vector into the full one."""
-    n_i = plant.num_actuated_dofs(model_instance)
-    E = np.zeros((plant.num_actuators(), n_i))
-    k = 0
-    for i in range(plant.num_actuators()):
-        actuator = plant.get_joint_actuator(_actuator_index(i))
-        if actuator.model_instance() == model_instance:
-            E[actuator.input_start(), k] = 1.0
-            k += 1
-    if k != n_i:  # pragma: no cover - defensive
-        raise RuntimeError("actuator count mismatch")
-    return E
-
-
 def _actuator_index(i: int):
     from pydrake.multibody.tree import JointActuatorIndex
 

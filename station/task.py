@@ -35,8 +35,7 @@ from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
 from planning.ik import ArmIk, IkConfig
-from planning.trajectory import (JointLimits, JointTrajectory, TrajectoryError, concatenate, path_segment,
-                                 ruckig_segment)
+from planning.trajectory import JointLimits, JointTrajectory, TrajectoryError, path_segment, ruckig_segment
 from station.scenario import Scenario
 
 #: m, drop points tried in the tray frame T (centre first, then towards the far side

@@ -31,8 +31,8 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
-from pydrake.geometry import ProximityProperties, Role, RoleAssign
-from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.geometry import ProximityProperties, RoleAssign
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import CoulombFriction
 from pydrake.multibody.tree import SpatialInertia
 from pydrake.systems.analysis import Simulator
@@ -43,12 +43,14 @@ import models.objects
 from planning.trajectory import JointTrajectory, concatenate, stationary
 from station.build import FLANGES, HAND_JOINTS, MakeStation
 from station.command import CommandSource, HandStep, Timeline
-from station.outcome import DeliveryRegion, Outcome, SlipSummary, classify, slip_summary
+from station.outcome import DeliveryRegion, Outcome, classify, slip_summary
 from station.scenario import Scenario
 from station.task import PickPlanner, close_target, preshape, rank_candidates
 
 #: simulated seconds between two monitor samples (slip, tactile, divergence)
 MONITOR_DT = 0.02
+#: simulated seconds between two divergence checks outside the monitored window
+CHECK_DT = 0.1
 #: simulated seconds after opening before the final object position is read
 POST_RELEASE_TIME = 0.8
 
@@ -379,9 +381,12 @@ def _check_state(rig: TrialRig, scenario: Scenario) -> None:
 
 
 def _advance(rig: TrialRig, scenario: Scenario, t_end: float, monitor=None) -> None:
+    """Simulate to ``t_end`` in chunks, checking for divergence after each chunk
+    (``MONITOR_DT`` while monitoring the slip window, ``CHECK_DT`` otherwise)."""
     sim = rig.simulator
+    chunk = MONITOR_DT if monitor is not None else CHECK_DT
     while rig.context.get_time() < t_end - 1e-9:
-        t = min(t_end, rig.context.get_time() + MONITOR_DT)
+        t = min(t_end, rig.context.get_time() + chunk)
         try:
             sim.AdvanceTo(t)
         except RuntimeError as exc:
@@ -498,7 +503,8 @@ def _run(rig: TrialRig, scenario: Scenario, seed: int, result: TrialResult, data
     t3 = time.perf_counter()
     _advance(rig, scenario, t_closed)
     monitor(rig.context.get_time())
-    _advance(rig, scenario, t_end, monitor)
+    _advance(rig, scenario, t_open, monitor)
+    _advance(rig, scenario, t_end)
     w_sim += time.perf_counter() - t3
     result.sim_time = rig.context.get_time()
     result.wall["simulate"] = w_sim
