@@ -250,6 +250,16 @@ class PickPlanner:
                                   [j.position_lower_limits()[0] for j in joints],
                                   [j.position_upper_limits()[0] for j in joints])
 
+    @property
+    def ik(self) -> ArmIk:
+        """The lifter + arm IK (palm frame) working in the planning context."""
+        return self._ik
+
+    @property
+    def context(self):
+        """The planning plant context (inactive joints locked, hand-object filtered)."""
+        return self._ctx
+
     # ------------------------------------------------------------------ utils
     def _set(self, q_active: np.ndarray, q_hand: np.ndarray, X_WO: Optional[RigidTransform]):
         q = self._plant.GetPositions(self._ctx)

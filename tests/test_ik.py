@@ -76,3 +76,26 @@ def test_solution_near_current_configuration(rig):
     q_true = q_home + np.array([0.1, -0.1, 0.1, 0.0, 0.1, 0.2])
     res = ik.solve(pc, ik.fk(pc, q_true), q_true + 0.02, rng)
     assert res.ok and np.linalg.norm(res.q_active - q_true) < 0.05
+
+
+def test_station_lifter_arm_round_trip():
+    """The station's own IK (lifter + UR5, base locked, collision-aware) in its planning context."""
+    from station.scenario import load_scenario
+    from station.trial import get_rig
+
+    rig = get_rig(load_scenario(None, ["object_name=box"]))
+    ik, pc = rig.planner.ik, rig.planner.context
+    plant = rig.plant
+    plant.SetFreeBodyPose(pc, rig.obj_body, RigidTransform([0.75, 0.0, 0.43]))
+    base_before = plant.GetPositions(pc, rig.base).copy()
+    q0 = np.array([0.3, np.pi, -1.9, -1.6, -1.2, 1.5708, 0.0])
+    rng = np.random.default_rng(3)
+    for dq in (np.array([0.05, 0.2, 0.1, -0.1, 0.1, 0.1, 0.3]), np.array([-0.1, -0.3, 0.2, 0.1, -0.2, 0.0, -0.5])):
+        X = ik.fk(pc, q0 + dq)
+        res = ik.solve(pc, X, q0, rng)
+        assert res.ok, res
+        X_sol = ik.fk(pc, res.q_active)
+        assert np.linalg.norm(X_sol.translation() - X.translation()) < 1e-3
+        assert math.degrees(X_sol.rotation().inverse().multiply(X.rotation()).ToAngleAxis().angle()) < 0.5
+        assert 0.0 <= res.q_active[0] <= 0.5  # lifter within its limits
+    np.testing.assert_array_equal(plant.GetPositions(pc, rig.base), base_before)  # base fixed
