@@ -63,7 +63,7 @@ trajectory:
   max_jerk: 40.0            # rad/s^3 (m/s^3), ruckig jerk limit per joint
   approach_distance: 0.08   # m, pregrasp stand-off along the hand's approach axis (straight-line approach)
   lift_height: 0.28         # m, straight-up lift after closing (bin walls are 0.15 m high; fingertips hang below the object)
-  drop_height: 0.12         # m, height of the object above the tray floor at release
+  drop_height: 0.12         # m, height of the object's centre of mass above the tray floor at release
   cartesian_steps: 12       # IK samples along a straight approach / lift segment
   sample_dt: 0.01           # s, sampling of ruckig trajectories into a PiecewisePolynomial
   hold_time: 0.3            # s, pause after the hand stops at the tray before opening
