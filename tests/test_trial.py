@@ -75,6 +75,7 @@ def test_cli_bad_override_is_usage_error(capsys):
 def _chromium():
     exe = shutil.which("chromium") or shutil.which("chromium-browser")
     if exe is None and shutil.which("apt-get"):
+        subprocess.run(["apt-get", "update", "-q"], capture_output=True, timeout=600)
         subprocess.run(["apt-get", "install", "-y", "-q", "chromium"], capture_output=True, timeout=600)
         exe = shutil.which("chromium")
     return exe
