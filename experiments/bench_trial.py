@@ -24,6 +24,7 @@ from experiments.errors import UsageError
 CONFIGS = {
     "hydro_2ms": ["plant.time_step=0.002"],
     "hydro_4ms": ["plant.time_step=0.004"],   # the default scenario
+    "hydro_5ms": ["plant.time_step=0.005"],
     "point_4ms": ["plant.time_step=0.004", "plant.contact_model=point"],
 }
 
