@@ -68,6 +68,8 @@ class CampaignConfig:
     grasp_db_dir : if given, cell (object, planner) uses the database file
         ``grasp_db_dir/{object}-{planner}.json`` (override ``grasp_db=...``)
         instead of the user cache — pins the databases (regression trials).
+    report_only : run nothing; write the reports from the trials already in
+        ``trials.jsonl`` (read-only, so also while that campaign still runs).
     """
 
     objects: tuple[str, ...] = DEFAULT_OBJECTS
@@ -84,6 +86,7 @@ class CampaignConfig:
     overrides: tuple[str, ...] = field(default_factory=tuple)
     connect_timeout_s: float = 10.0
     grasp_db_dir: Path | None = None
+    report_only: bool = False
 
 
 def validate_config(cfg: CampaignConfig) -> None:
@@ -227,6 +230,8 @@ def run_campaign(cfg: CampaignConfig, progress: bool = True) -> CampaignRun:
     t0 = time.perf_counter()
     specs = campaign_specs(cfg)
     log_path = cfg.out / LOG_NAME
+    if cfg.report_only:
+        return _report_only(cfg, specs, log_path, t0)
     done = _load_previous(cfg, specs, log_path)
     todo = [s for s in specs if s.trial_id not in done]
     cells = [f"{o}/{p}" for o in cfg.objects for p in cfg.planners]
@@ -262,6 +267,28 @@ def run_campaign(cfg: CampaignConfig, progress: bool = True) -> CampaignRun:
     outputs, summary = write_outputs(cfg, rows)
     return CampaignRun(rows, new_rows, len(specs) - len(todo), time.perf_counter() - t0,
                        trials_wall, outputs, summary)
+
+
+def _report_only(cfg: CampaignConfig, specs: Sequence[TrialSpec], log_path: Path,
+                 t0: float) -> CampaignRun:
+    from experiments.results_log import read_rows
+
+    if not log_path.exists():
+        raise UsageError(f"--report-only: no {log_path}")
+    by_id = {s.trial_id: s for s in specs}
+    rows = []
+    for row in read_rows(log_path):  # never modifies the log
+        spec = by_id.get(row["trial_id"])
+        if spec is None:
+            continue
+        if row.get("seed") != spec.seed:
+            raise UsageError(f"{log_path}: trial {row['trial_id']} was run with master seed "
+                             f"{row.get('master_seed')}, not {spec.master_seed}")
+        rows.append(row)
+    order = {s.trial_id: i for i, s in enumerate(specs)}
+    rows.sort(key=lambda r: order[r["trial_id"]])
+    outputs, summary = write_outputs(cfg, rows)
+    return CampaignRun(rows, 0, len(rows), time.perf_counter() - t0, 0.0, outputs, summary)
 
 
 def write_outputs(cfg: CampaignConfig, rows: list[dict[str, Any]]) -> tuple[dict[str, Path], dict]:
@@ -317,6 +344,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--trial-fn", default=DEFAULT_TRIAL_FN, metavar="MODULE:FUNCTION",
                         help="trial function (default: the Drake station); the engine's seam")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--report-only", action="store_true",
+                        help="run no trial: write the reports from OUT/trials.jsonl as it is")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -325,7 +354,7 @@ def run(args: argparse.Namespace) -> int:
                          workers=args.workers, executor=args.executor, scheduler=args.scheduler,
                          resume=args.resume, timeout_s=args.timeout, trial_fn=args.trial_fn,
                          overrides=tuple(args.overrides), connect_timeout_s=args.connect_timeout,
-                         grasp_db_dir=args.grasp_db_dir)
+                         grasp_db_dir=args.grasp_db_dir, report_only=args.report_only)
     res = run_campaign(cfg, progress=not args.no_progress)
     n_err = sum(r["outcome"] == "error" for r in res.rows)
     names = ", ".join(str(p) for p in res.outputs.values())

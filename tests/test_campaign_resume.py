@@ -128,3 +128,16 @@ def test_sigkill_mid_campaign_then_resume(reference, tmp_path):
     rows = read_rows(log)
     assert len(rows) == 20 and log.read_bytes().count(b"\n") == 20
     assert {row_key(r) for r in rows} == ref_keys
+
+
+def test_report_only_reads_a_partial_log_without_touching_it(reference, tmp_path):
+    ref_out, ref_keys, _ = reference
+    data = (ref_out / "trials.jsonl").read_bytes()
+    partial = data[: int(len(data) * 0.6)]  # ends with a torn line
+    (tmp_path / "trials.jsonl").write_bytes(partial)
+    run = run_campaign(_cfg(tmp_path, report_only=True), progress=False)
+    assert (tmp_path / "trials.jsonl").read_bytes() == partial  # read-only
+    assert run.new_rows == 0 and 0 < len(run.rows) < 20
+    assert {row_key(r) for r in run.rows} <= ref_keys
+    md = (tmp_path / "table2.md").read_text()
+    assert f"Partial campaign: {len(run.rows)} of 20 trials finished" in md

@@ -151,8 +151,12 @@ def table2_markdown(summary: Mapping[str, Any]) -> str:
            f"trial function `{c.get('trial_fn')}`"
            + (f", overrides {c.get('overrides')}" if c.get("overrides") else "") + ".",
            f"Cells: count (rate, Wilson {int(100 * summary['confidence'])}% interval); "
-           "rates are over all finished trials of the cell, errors included.", "",
-           "## Reproduced (simulation)", ""]
+           "rates are over all finished trials of the cell, errors included.", ""]
+    if not c.get("complete", True):
+        n_all = c.get("n_trials", 0) * len(summary["objects"]) * len(summary["planners"])
+        out += [f"**Partial campaign: {c.get('n_rows')} of {n_all} trials finished** "
+                "(trials run index-major, so the cells hold similar numbers; see n).", ""]
+    out += ["## Reproduced (simulation)", ""]
     out += _layout_table(summary, "campaign")
     out += ["", "## Paper (real robot, Liu et al. Table II)", ""]
     if any(summary["cells"][k]["paper"] is not None for k in summary["cells"]):
