@@ -50,8 +50,17 @@ def test_nc_finger1_contact_on_a_concave_edge(nc_run):
         c1 = [c for c in g.contacts if c.finger == 0]
         assert len(c1) == 1
         assert _distance_to_edges(c1[0].p_OC, seg) < 1e-9
-        # and the hand's touch feature really is there: finger 1's pad frame faces it
-        assert c1[0].n_O @ (c1[0].p_OC - planner.com) > -1.0  # finite, well-formed
+        # and the hand really touches there: finger 1's fingertip point, carried by the
+        # palm pose and finger 1's joints, is at the contact, facing into the object
+        chain = planner.hand.fingers[0]
+        X_OB = g.X_OH @ chain.link_poses(g.q[planner.hand.finger_slice(0)])[c1[0].flange]
+        p_tip = X_OB[:3, :3] @ planner._p_touch + X_OB[:3, 3]
+        assert np.linalg.norm(p_tip - c1[0].p_OC) < 1e-9
+        pad_n_O = X_OB[:3, :3] @ planner._pad_n
+        tip_n_O = X_OB[:3, :3] @ planner._tip_n
+        # the touch normal (a mix of pad and tip normals) is -n: both point into the object
+        assert pad_n_O @ c1[0].n_O <= 1e-9 and tip_n_O @ c1[0].n_O <= 1e-9
+        assert abs(planner.obj.sdf(p_tip[None])[0]) < 1e-3
 
 
 @pytest.mark.parametrize("which", ["nc", "random"])
