@@ -385,8 +385,12 @@ def _advance(rig: TrialRig, scenario: Scenario, t_end: float, monitor=None) -> N
     (``MONITOR_DT`` while monitoring the slip window, ``CHECK_DT`` otherwise)."""
     sim = rig.simulator
     chunk = MONITOR_DT if monitor is not None else CHECK_DT
-    while rig.context.get_time() < t_end - 1e-9:
-        t = min(t_end, rig.context.get_time() + chunk)
+    t_start = rig.context.get_time()
+    if t_end <= t_start + 1e-12:
+        return
+    n = max(1, int(math.ceil((t_end - t_start) / chunk - 1e-9)))
+    for i in range(1, n + 1):
+        t = t_end if i == n else t_start + i * (t_end - t_start) / n
         try:
             sim.AdvanceTo(t)
         except RuntimeError as exc:
