@@ -100,12 +100,17 @@ class ObjectRandomization:
     friction: Range
     mass_scale: Range
     settle_time: float
+    settle_max_time: float
+    settle_speed: float
     settle_damping: float
 
     def __post_init__(self):
         _nonneg("object.drop_xy_halfwidth", self.drop_xy_halfwidth)
         _positive("object.drop_height", self.drop_height)
         _positive("object.settle_time", self.settle_time)
+        if self.settle_max_time < self.settle_time:
+            raise ScenarioError("object.settle_max_time must be >= object.settle_time")
+        _positive("object.settle_speed", self.settle_speed)
         _nonneg("object.settle_damping", self.settle_damping)
         if self.friction.low <= 0:
             raise ScenarioError("object.friction.low must be > 0")

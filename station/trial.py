@@ -286,7 +286,7 @@ def _reset(rig: TrialRig, scenario: Scenario, drawn: dict) -> None:
                         hand=[HandStep(0.0, np.zeros(len(HAND_JOINTS)))],
                         torque_limit=drawn["finger_torque_limit"],
                         settle_damping=scenario.object.settle_damping,
-                        settle_until=scenario.object.settle_time)
+                        settle_until=scenario.object.settle_max_time)
     rig.command.set_timeline(rig.command.GetMyContextFromRoot(ctx), timeline)
 
 
@@ -414,9 +414,15 @@ def _run(rig: TrialRig, scenario: Scenario, seed: int, result: TrialResult, data
     pc = plant.GetMyContextFromRoot(rig.context)
     w_sim = 0.0
 
-    # 1. settle
+    # 1. settle: at least settle_time, then until the object is at rest (or settle_max_time)
     t0 = time.perf_counter()
     _advance(rig, scenario, scenario.object.settle_time)
+    obj_instance = plant.GetModelInstanceByName(rig.info.model_name)
+    while rig.context.get_time() < scenario.object.settle_max_time - 1e-9:
+        v = plant.GetVelocities(pc, obj_instance)
+        if max(np.linalg.norm(v[3:]), 0.1 * np.linalg.norm(v[:3])) < scenario.object.settle_speed:
+            break
+        _advance(rig, scenario, min(rig.context.get_time() + CHECK_DT, scenario.object.settle_max_time))
     w_sim += time.perf_counter() - t0
     t_plan = rig.context.get_time()
     result.phases["settled"] = t_plan

@@ -31,7 +31,9 @@ object:
   drop_orientation: uniform  # uniform (random rotation) | upright (random yaw only)
   friction: {low: 0.5, high: 0.7}     # Coulomb friction coefficient object-finger (static = dynamic)
   mass_scale: {low: 0.9, high: 1.1}   # object mass = nominal mass x this draw
-  settle_time: 1.0           # s simulated after the drop, robot parked
+  settle_time: 1.0           # s simulated after the drop at least, robot parked
+  settle_max_time: 3.0       # s, ... and then until the object is at rest (settle_speed), at most this long
+  settle_speed: 0.01         # m/s (and rad/s x 0.1 m): the object counts as at rest below this speed
   settle_damping: 20.0       # 1/s, viscous settling aid on the object during the settle phase only (0 = off)
 
 perception:
