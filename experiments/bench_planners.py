@@ -38,11 +38,11 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(f"unknown object(s) {', '.join(bad)}")
     print(f"load average at start: {os.getloadavg()[0]:.2f} (cores: {os.cpu_count()})")
     print(f"{'object':9s} {'NC gen':>8s} {'rand gen':>8s} {'ratio':>6s} | {'NC tot':>8s} {'rand tot':>8s} "
-          f"{'ratio':>6s} | NC grasps/s (gen)  random grasps/s (gen)")
+          f"{'ratio':>6s} | NC grasps/s (gen)  random grasps/s (gen) | cand/grasp NC  random")
     for name in args.objects:
         obj = resolve_object(name)
         planners = {p: make_planner(p, obj) for p in ("nc", "random")}
-        t = {p: {"gen": [], "tot": []} for p in planners}
+        t = {p: {"gen": [], "tot": [], "cand": []} for p in planners}
         for r in range(args.repeats):
             for p, s in planners.items():
                 res = s.plan(args.grasps, args.seed + r, evaluate_quality=not args.no_evaluate)
@@ -50,10 +50,13 @@ def run(args: argparse.Namespace) -> int:
                     raise UsageError(f"{name}/{p}: {res.message}")
                 t[p]["gen"].append(res.time_generate_s)
                 t[p]["tot"].append(res.time_s)
+                t[p]["cand"].append(res.n_candidates / len(res.grasps))
         m = {p: {k: float(np.median(v)) for k, v in d.items()} for p, d in t.items()}
         print(f"{name:9s} {m['nc']['gen']:8.3f} {m['random']['gen']:8.3f} {m['random']['gen'] / m['nc']['gen']:6.2f} | "
               f"{m['nc']['tot']:8.3f} {m['random']['tot']:8.3f} {m['random']['tot'] / m['nc']['tot']:6.2f} | "
-              f"{args.grasps / m['nc']['gen']:8.1f} {args.grasps / m['random']['gen']:18.1f}")
+              f"{args.grasps / m['nc']['gen']:8.1f} {args.grasps / m['random']['gen']:18.1f} | "
+              f"{m['nc']['cand']:13.1f} {m['random']['cand']:7.1f}")
     print(f"load average at end: {os.getloadavg()[0]:.2f}; times are medians over {args.repeats} interleaved repeats "
-          f"of N = {args.grasps} grasps (s); ratio = random / NC")
+          f"of N = {args.grasps} grasps (s); ratio = random / NC; "
+          f"cand/grasp = candidates proposed per valid grasp (median)")
     return 0

@@ -8,10 +8,27 @@
    ``n_touch(β) = cos β · pad normal + sin β · tip normal`` is set to
    ``-n`` (``n`` = the edge's outward normal, the mean of its two faces), the
    touch line is aligned with the concave edge (the direction the surface does
-   not bend in, ± a roll jitter), and the tilt β ∈ [0, π/2] lets the fingertip
-   reach into concavities narrower than the flat pad.  β = 0 is a flat pad.
+   not bend in, ± a roll jitter), and the tilt β lets the fingertip reach into
+   concavities narrower than the flat pad.  β = 0 is a flat pad.
+   The pose is made to clear the edge's two faces, not found by rejection:
+   in the plane across the edge the flange's body occupies the 90° wedge
+   spanned by -pad and -tip at the touch corner, at angles β and 90° - β on
+   either side of n, while the free space above a concave edge of bending
+   angle b is the wedge of half-angle 90° - b/2 about n; so β is drawn from
+   [b/2, 90° - b/2] (β = 45° when b > 90°, the least penetrating tilt).  A
+   roll γ of the touch line off the edge dips the line's ends, w/2 from the
+   touch point, by (w/2)|sin γ| tan(b/2) into the rising faces, so γ is
+   limited to keep that below half the closing's penetration tolerance.
 4. Sample finger 1's joint space: every joint vector gives, by inverse
-   placement of the touch frame, one palm pose ``X_OH``.
+   placement of the touch frame, one palm pose ``X_OH``.  For each edge point
+   ``placement_tries`` such placements are drawn and checked at once against
+   the signed-distance grid (finger 1 and the rest of the open hand, the
+   closing's own test and tolerance); the candidate is the first clear one
+   whose fingers 2 and 3 surely meet the object along the closing's own path
+   (a flange penetrating at one of a few sampled points of that path), else
+   the first clear one (a point with none clear counts as an open-hand
+   penetration).  Nothing of the closing, its thresholds or the metrics is
+   changed: this only chooses which pose is proposed.
 5. Close fingers 2 and 3 (:mod:`planning.closing`), keep the poses where all
    three fingers touch, and evaluate both metrics (:class:`GraspSampler`).
 
@@ -28,7 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planning import curvature
-from planning.closing import HandContact
+from planning.closing import HandContact, open_hand_clearance
 from planning.hand import rotation_about_axes
 from planning.sampler import CandidateBatch, GraspSampler, PlannerParams
 
@@ -44,11 +61,23 @@ class NCParams:
     concave_angle : float — concave-edge threshold (rad), see :func:`planning.curvature.concave_edges`
     roll_jitter : float — uniform jitter of the touch line about the edge direction (rad)
     max_tilt : float — largest fingertip tilt β (rad)
+    placement_tries : int — finger-1 placements drawn and clearance-checked per edge point
     """
 
     concave_angle: float = curvature.DEFAULT_CONCAVE_ANGLE
     roll_jitter: float = float(np.deg2rad(30.0))
     max_tilt: float = float(np.pi / 2)
+    placement_tries: int = 16
+
+    def __post_init__(self):
+        if not (np.isfinite(self.concave_angle) and self.concave_angle >= 0):
+            raise ValueError(f"concave_angle must be >= 0 rad, got {self.concave_angle!r}")
+        if not (np.isfinite(self.roll_jitter) and 0 <= self.roll_jitter <= np.pi / 2):
+            raise ValueError(f"roll_jitter must be in [0, pi/2] rad, got {self.roll_jitter!r}")
+        if not (np.isfinite(self.max_tilt) and 0 <= self.max_tilt <= np.pi / 2):
+            raise ValueError(f"max_tilt must be in [0, pi/2] rad, got {self.max_tilt!r}")
+        if int(self.placement_tries) != self.placement_tries or self.placement_tries < 1:
+            raise ValueError(f"placement_tries must be an integer >= 1, got {self.placement_tries!r}")
 
 
 def _frame_from_zy(z: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -89,6 +118,8 @@ class NCPlanner(GraspSampler):
         self._pad_n = pad_n
         self._p_touch = p_pad + reach * tip          # in the flange frame
         self._line = np.cross(tip, pad_n)            # touch line direction, in the flange frame
+        # half-width of the touch line: the flange's extent along it about the touch point
+        self._half_width = float(np.abs((pts - self._p_touch) @ self._line).max())
         self._q_open = self.open_preshape()[None, :]
 
     def applicable(self) -> str | None:
@@ -99,7 +130,8 @@ class NCPlanner(GraspSampler):
 
     def planner_config(self) -> dict:
         return {"concave_angle": self.nc.concave_angle, "roll_jitter": self.nc.roll_jitter,
-                "max_tilt": self.nc.max_tilt, "n_concave_edges": len(self.edges),
+                "max_tilt": self.nc.max_tilt, "placement_tries": self.nc.placement_tries,
+                "n_concave_edges": len(self.edges),
                 "touch_flange": self._flange}
 
     def _touch_frame_in_flange(self, beta: np.ndarray) -> np.ndarray:
@@ -112,15 +144,37 @@ class NCPlanner(GraspSampler):
         X[:, 3, 3] = 1.0
         return X
 
-    def propose(self, rng: np.random.Generator, n: int) -> CandidateBatch:
-        p_OE, e_idx = self.edges.sample(rng, n)
+    def placement_limits(self, bend: np.ndarray) -> tuple:
+        """Tilt interval and roll bound that clear a concave edge's two faces locally.
+
+        Parameters
+        ----------
+        bend : (b,) — bending angles of the edges (rad, 0 = flat)
+
+        Returns
+        -------
+        beta_lo, beta_hi : (b,) — tilt interval (rad), within [0, max_tilt]
+        roll_max : (b,) — largest roll of the touch line off the edge (rad)
+        """
+        lo = np.clip(bend / 2.0, 0.0, np.pi / 4)
+        hi = np.maximum(np.pi / 2 - bend / 2.0, lo)
+        lo, hi = np.minimum(lo, self.nc.max_tilt), np.minimum(hi, self.nc.max_tilt)
+        dip = self._half_width * np.tan(np.clip(bend, 0.0, np.pi - 1e-6) / 2.0)   # per unit sin(roll)
+        allowed = 0.5 * self.params.closing.penetration_tol
+        sin_max = np.clip(allowed / np.maximum(dip, 1e-12), 0.0, 1.0)
+        return lo, hi, np.minimum(np.arcsin(sin_max), self.nc.roll_jitter)
+
+    def _placements(self, rng: np.random.Generator, p_OE, e_idx):
+        """Finger-1 placements at edge points: -> (X_OH (b, 4, 4), q1 (b, k))."""
+        n = len(e_idx)
         n_O = self.edges.normals[e_idx]
         d = self.edges.points[e_idx, 1] - self.edges.points[e_idx, 0]
         d = d / np.linalg.norm(d, axis=1, keepdims=True)
-        roll = rng.uniform(-self.nc.roll_jitter, self.nc.roll_jitter, n) + np.pi * rng.integers(0, 2, n)
+        lo, hi, roll_max = self.placement_limits(self.edges.dihedral_angles[e_idx])
+        roll = rng.uniform(-1.0, 1.0, n) * roll_max + np.pi * rng.integers(0, 2, n)
         chain = self.hand.fingers[0]
         q1 = rng.uniform(chain.lower, chain.upper, (n, chain.n_joints))
-        beta = rng.uniform(0.0, self.nc.max_tilt, n)
+        beta = lo + rng.random(n) * (hi - lo)
         # desired touch frame in O: z = -n, y = edge direction rolled about z
         z = -n_O
         y0 = d - np.einsum("bi,bi->b", d, z)[:, None] * z
@@ -132,19 +186,76 @@ class NCPlanner(GraspSampler):
         X_OT[:, 3, 3] = 1.0
         X_HB = chain.link_poses(q1)[:, self._flange]            # (n, 4, 4)
         X_HT = X_HB @ self._touch_frame_in_flange(beta)
-        X_OH = X_OT @ np.linalg.inv(X_HT)
-        q_open = np.repeat(self._q_open, n, axis=0)
+        return X_OT @ np.linalg.inv(X_HT), q1
+
+    #: points per joint of the closing path checked by :meth:`_must_touch`
+    _PATH_POINTS = 3
+
+    def _must_touch(self, finger: int, X_OH: np.ndarray, q0: np.ndarray) -> np.ndarray:
+        """Whether the closing's sweep of the finger from q0 at X_OH surely meets the object: (b,) bool.
+
+        True when some flange penetrates at one of the sampled points of the closing path
+        (joint s at fractions of its way to its limit, joints < s at their limits, joints > s
+        open); a False means "not shown", not "misses".  (The closing then stops the finger at
+        the touch; it lists a contact when the refined stop is within its contact tolerance.)
+        """
+        f = self.hand.fingers[finger]
+        hit = np.zeros(len(X_OH), dtype=bool)
+        q = np.array(q0, dtype=float)
+        for s in range(f.n_joints):
+            for t in np.arange(1, self._PATH_POINTS + 1) / self._PATH_POINTS:
+                live = np.flatnonzero(~hit)
+                if len(live) == 0:
+                    return hit
+                qs = q[live].copy()
+                qs[:, s] = q0[live, s] + t * (f.upper[s] - q0[live, s])
+                X_HB = f.link_poses(qs)
+                g = np.full(len(live), np.inf)
+                for j in range(s, f.n_joints):
+                    g = np.minimum(g, f.cells[j].min_gap(self.obj.sdf, X_OH[live] @ X_HB[:, j]))
+                hit[live[g <= 0.0]] = True
+            q[:, s] = f.upper[s]
+        return hit
+
+    def propose(self, rng: np.random.Generator, n: int) -> CandidateBatch:
+        p_OE, e_idx = self.edges.sample(rng, n)
+        K = int(self.nc.placement_tries)
+        X_OH, q1 = self._placements(rng, np.repeat(p_OE, K, axis=0), np.repeat(e_idx, K))
+        q_open = np.repeat(self._q_open, n * K, axis=0)
         q_open[:, self.hand.finger_slice(0)] = q1
-        # finger 1 (placed on purpose) must not penetrate beyond the closing tolerance
+        # clearance of every placement against the SDF grid: finger 1 (placed on purpose) and the
+        # rest of the open hand, with the closing's own tolerance -- before anything is closed
+        chain = self.hand.fingers[0]
+        # (finger 1 first, the rest of the hand only where finger 1 is clear)
+        tol = self.params.closing.penetration_tol
         X_HB_all = chain.link_poses(q1)
-        gap = np.full(n, np.inf)
+        gap = np.full(n * K, np.inf)
         for j in range(chain.n_joints):
             gap = np.minimum(gap, chain.cells[j].min_gap(self.obj.sdf, X_OH @ X_HB_all[:, j]))
-        bad = gap < -self.params.closing.penetration_tol
+        ok = np.flatnonzero(gap >= -tol)
+        if len(ok):
+            gap[ok] = open_hand_clearance(self.hand, self.obj, X_OH[ok], q_open[ok], skip_finger=0)
+        clear = gap >= -tol
+        # preferred: a clear try whose fingers 2 and 3 must touch while closing.  The closing moves
+        # each finger along a fixed path (joint 0 from open to its limit, then joint 1, ...) until
+        # a touch; if a flange penetrates at some point of that path, the finger touched at or
+        # before it (continuity from the clear open hand), so a few points of the path tell
+        reach = clear.copy()
+        for i in (1, 2):
+            ok = np.flatnonzero(reach)
+            if len(ok) == 0:
+                break
+            touches = self._must_touch(i, X_OH[ok], q_open[ok, self.hand.finger_slice(i)])
+            reach[ok[~touches]] = False
+        clear, reach = clear.reshape(n, K), reach.reshape(n, K)
+        pick = np.where(reach.any(axis=1), np.argmax(reach, axis=1), np.argmax(clear, axis=1))
+        sel = np.arange(n) * K + pick
+        bad = ~clear[np.arange(n), pick]
+        n_O = self.edges.normals[e_idx]
         fixed = tuple(None if bad[b] else HandContact(0, self._flange, p_OE[b].copy(), n_O[b].copy(), 0.0)
                       for b in range(n))
-        return CandidateBatch(X_OH=X_OH, q_open=q_open, close=(1, 2), fixed=fixed, skip_clearance_finger=0,
-                             rejected=bad)
+        return CandidateBatch(X_OH=X_OH[sel], q_open=q_open[sel], close=(1, 2), fixed=fixed,
+                              skip_clearance_finger=0, rejected=bad)
 
 
 def plan(mesh, n_grasps: int, seed: int, params: PlannerParams | None = None, hand=None,

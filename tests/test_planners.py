@@ -165,3 +165,42 @@ def test_bad_mesh_file(tmp_path):
         load_mesh(p)
     with pytest.raises(MeshError, match="no such mesh file"):
         load_mesh(tmp_path / "missing.obj")
+
+
+def test_nc_placement_limits_clear_the_edge_wedge(nc_run):
+    """β interval [b/2, 90° - b/2] (45° beyond b = 90°); the roll keeps the line's ends within tol / 2."""
+    planner, _ = nc_run
+    bend = np.deg2rad(np.array([0.0, 40.0, 90.0, 120.0]))
+    lo, hi, roll = planner.placement_limits(bend)
+    np.testing.assert_allclose(lo, np.deg2rad([0.0, 20.0, 45.0, 45.0]), atol=1e-12)
+    np.testing.assert_allclose(hi, np.deg2rad([90.0, 70.0, 45.0, 45.0]), atol=1e-12)
+    assert roll[0] == pytest.approx(planner.nc.roll_jitter)          # flat: no dip, the jitter bound
+    dip = planner._half_width * np.sin(roll[1:]) * np.tan(bend[1:] / 2)
+    assert np.all(dip <= 0.5 * planner.params.closing.penetration_tol + 1e-12)
+    assert np.all(np.diff(roll[1:]) < 0)                              # sharper edge -> less roll
+
+
+def test_nc_must_touch_is_sufficient(nc_run):
+    """A finger flagged as surely touching is stopped by a touch when the closing sweeps it."""
+    from planning.closing import close_fingers
+
+    planner, _ = nc_run
+    batch = planner.propose(np.random.default_rng(3), 64)
+    kept = np.flatnonzero(~batch.rejected)
+    sure = planner._must_touch(1, batch.X_OH[kept], batch.q_open[kept, planner.hand.finger_slice(1)])
+    assert sure.any()
+    res = close_fingers(planner.hand, planner.obj, batch.X_OH[kept], batch.q_open[kept], (1, 2),
+                        planner.params.closing, skip_clearance_finger=0)
+    f = planner.hand.fingers[1]
+    for s, r in zip(sure, res):
+        if s:   # the closing's sweep stopped it by a touch before its limits
+            assert np.any(r.q[planner.hand.finger_slice(1)] < f.upper - 1e-12)
+
+
+def test_nc_params_validation():
+    from planning.nc_planner import NCParams
+
+    with pytest.raises(ValueError, match="placement_tries"):
+        NCParams(placement_tries=0)
+    with pytest.raises(ValueError, match="max_tilt"):
+        NCParams(max_tilt=2.0)
