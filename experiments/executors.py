@@ -92,10 +92,13 @@ class ChildWorker:
     log_path : Path or None
         Where the child's stderr goes (appended); ``None``: an anonymous
         temporary file.  Its tail goes into ``crash`` rows.
+    slot : int
+        The pool slot this worker fills (a respawned worker keeps the slot).
     """
 
-    def __init__(self, trial_fn: str, log_path: Path | None = None):
+    def __init__(self, trial_fn: str, log_path: Path | None = None, slot: int = 0):
         self.trial_fn = trial_fn
+        self.slot = slot
         self._log = open(log_path, "a+b") if log_path is not None else tempfile.TemporaryFile()
         self._log.seek(0, os.SEEK_END)
         self._log_start = self._log.tell()
@@ -246,14 +249,12 @@ class LocalExecutor:
 
     def _spawn(self, slot: int) -> ChildWorker:
         log = self.log_dir / f"worker-{slot}.log" if self.log_dir is not None else None
-        w = ChildWorker(self.trial_fn, log)
-        w.slot = slot  # type: ignore[attr-defined]
-        return w
+        return ChildWorker(self.trial_fn, log, slot)
 
     def _respawn(self, w: ChildWorker) -> ChildWorker:
         w.close(grace_s=0.1)
         self.respawns += 1
-        return self._spawn(w.slot)  # type: ignore[attr-defined]
+        return self._spawn(w.slot)
 
     def close(self) -> None:
         """Nothing to release: :meth:`run` stops its workers when it ends."""
