@@ -226,3 +226,52 @@ def test_implicit_torus_inner_side_3d():
     k = curvature.kappa_implicit(phi, [R - r, 0.0, 0.0], [[0, 1.0, 0], [0, 0, 1.0]], h=H, delta=H / 50)
     assert k[0] == pytest.approx(1 / np.sqrt((R - r) ** 2 - H**2), rel=5e-3)   # concave around the axis
     assert k[1] == pytest.approx(-1 / np.sqrt(r**2 - H**2), rel=5e-3)         # convex tube
+
+
+def _surface_points(mesh, n, seed):
+    from planning.mesh_geometry import closest_points
+
+    P, _ = trimesh.sample.sample_surface(mesh, n, seed=seed)
+    cp, _, _, nrm = closest_points(mesh, P)
+    return cp, nrm
+
+
+def test_mesh_kappa_fast_path_equals_the_reference_path():
+    """The default (lazy planes, shared start-face search, resumed walks) gives the reference values."""
+    from planning.mesh_section import section_kappa
+
+    rng = np.random.default_rng(11)
+    meshes = [trimesh.creation.icosphere(subdivisions=3, radius=0.04),
+              trimesh.creation.torus(major_radius=0.05, minor_radius=0.02, major_sections=48, minor_sections=24)]
+    for mesh in meshes:
+        P, N = _surface_points(mesh, 12, seed=int(rng.integers(1 << 30)))
+        for p, n in zip(P, N):
+            _, u, w = contact_frame(n)
+            dirs = tangent_directions(u, w, 8)
+            for win in (None, 0.004):
+                ref = section_kappa(mesh, p, n, dirs, H, win, fast=False)
+                fast = section_kappa(mesh, p, n, dirs, H, win, fast=True)
+                np.testing.assert_allclose(fast, ref, rtol=0, atol=1e-12)
+
+
+def test_mesh_kappa_on_the_bottles_vertices_and_edges():
+    """Points exactly on the bottle's vertices and on its long side edges get a section in every direction.
+
+    (The reported "section plane does not cut the mesh" on the bottle's long faces does not
+    reproduce since the start-face search by distance lower bound, ffc3ac9; this guards it.)"""
+    from planning.grasp_cache import resolve_object
+    from planning.mesh_geometry import closest_points
+
+    mesh = resolve_object("bottle").mesh
+    rng = np.random.default_rng(4)
+    long_edges = np.flatnonzero(mesh.edges_unique_length > 0.03)
+    assert len(long_edges) > 0
+    E = mesh.edges_unique[rng.choice(long_edges, 12)]
+    t = rng.random(12)[:, None]
+    P = np.concatenate([mesh.vertices[E[:, 0]] * (1 - t) + mesh.vertices[E[:, 1]] * t,
+                        mesh.vertices[rng.integers(0, len(mesh.vertices), 8)]])
+    cp, _, _, nrm = closest_points(mesh, P)
+    for p, n in zip(cp, nrm):
+        _, u, w = contact_frame(n)
+        k = curvature.mesh_kappa(mesh, p, n, tangent_directions(u, w, 8), h=H)
+        assert k.shape == (8,) and np.all(np.isfinite(k))
