@@ -59,8 +59,9 @@ class NCParams:
     Attributes
     ----------
     concave_angle : float — concave-edge threshold (rad), see :func:`planning.curvature.concave_edges`
-    roll_jitter : float — uniform jitter of the touch line about the edge direction (rad)
-    max_tilt : float — largest fingertip tilt β (rad)
+    roll_jitter : float — largest roll of the touch line off the edge direction (rad); per edge it is
+        further bounded so the line's ends stay within half the penetration tolerance
+    max_tilt : float — largest fingertip tilt β (rad); β is drawn in [b/2, 90° − b/2] ∩ [0, max_tilt]
     placement_tries : int — finger-1 placements drawn and clearance-checked per edge point
     """
 
