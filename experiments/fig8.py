@@ -22,14 +22,15 @@ from __future__ import annotations
 import csv
 import io
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
+
 import numpy as np
 
 from experiments.errors import UsageError
+from models.fileio import replace_atomic, write_atomic
 
 C = 2.0
 MU = 0.5
@@ -132,22 +133,11 @@ def markdown_table(rows: list[Fig8Row], alphas=TABLE_ALPHAS) -> str:
 
 def _atomic_write(path: Path, write: Callable[[str], None]) -> None:
     """Call ``write(tmp_path)`` then rename onto ``path`` (nothing half-written is left)."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    replace_atomic(path, write)
 
 
 def _write_text(path: Path, text: str) -> None:
-    def w(tmp):
-        with open(tmp, "w", encoding="utf-8") as f:
-            f.write(text)
-    _atomic_write(path, w)
+    write_atomic(path, text)
 
 
 def plot_fig9(rows: list[Fig8Row], path: Path) -> None:

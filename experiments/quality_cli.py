@@ -29,10 +29,10 @@ import json
 import math
 import os
 import sys
-import tempfile
 from pathlib import Path
 
 from experiments.errors import UsageError
+from models.fileio import write_atomic
 
 #: grasps from which ``--workers auto`` starts a process pool
 AUTO_PARALLEL_MIN = 200
@@ -208,15 +208,7 @@ def _workers(value: str, n: int) -> int:
 
 
 def _write_atomic(path: Path, text: str) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent if str(path.parent) else ".")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    write_atomic(path, text)
 
 
 def run(args) -> int:

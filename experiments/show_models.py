@@ -11,11 +11,10 @@ hidden layer that can be switched on in the Meshcat controls.
 from __future__ import annotations
 
 import argparse
-import os
-import tempfile
 from pathlib import Path
 
 from experiments.errors import UsageError
+from models.fileio import write_atomic
 
 #: Object name -> (x, y) of its frame O on the bin's inner floor (bin_origin frame) [m].
 LAYOUT = {
@@ -90,15 +89,6 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     html = build_html(collision=args.collision)
     target = out / "models.html"
-    fd, tmp = tempfile.mkstemp(dir=out, prefix=".models.", suffix=".html")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(html)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, target)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    write_atomic(target, html)
     print(f"wrote {target} ({len(html) / 1e6:.1f} MB); open it in a web browser")
     return 0

@@ -15,13 +15,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 from experiments.errors import UsageError
+from models.fileio import write_atomic
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -91,12 +90,4 @@ def write_recording(rig, meshcat, path: Path) -> None:
     rig.visualizer.StopRecording()
     rig.visualizer.PublishRecording()
     html = meshcat.StaticHtml()
-    fd, tmp = tempfile.mkstemp(prefix=".trial-", suffix=".html", dir=str(path.parent or "."))
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(html)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_atomic(path, html)

@@ -47,9 +47,11 @@ import dataclasses
 import math
 import os
 import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+
+from models.fileio import write_atomic
+
 
 DEFAULT_SDF_PATH = Path(__file__).resolve().parent / "hand" / "dora_hand.sdf"
 
@@ -364,19 +366,7 @@ def write_sdf(path: str | os.PathLike = DEFAULT_SDF_PATH, params: HandParams | N
     Path
         The written file.
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    text = sdf_text(params)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".dora_hand.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    return write_atomic(path, sdf_text(params))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -35,11 +35,12 @@ import argparse
 import math
 import os
 import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from models.fileio import write_atomic
 
 DEFAULT_SDF_PATH = Path(__file__).resolve().parent / "ur5" / "ur5.sdf"
 
@@ -242,18 +243,7 @@ def sdf_text() -> str:
 
 def write_sdf(path: str | os.PathLike = DEFAULT_SDF_PATH) -> Path:
     """Write the UR5 SDF atomically; returns the path."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".ur5.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(sdf_text())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    return write_atomic(path, sdf_text())
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -25,14 +25,15 @@ import enum
 import hashlib
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
+
 import numpy as np
 
 from planning.quality import QualityResult, QualityStatus
+from models.fileio import write_atomic
 
 __all__ = ["SCHEMA_VERSION", "DatabaseError", "Metric", "ContactRecord", "GraspRecord",
            "DatabaseHeader", "GraspDatabase", "metric_value"]
@@ -230,21 +231,8 @@ class GraspDatabase:
 
     def save(self, path: str | os.PathLike) -> Path:
         """Write atomically (tmp file + fsync + rename); returns the path."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         text = json.dumps(self.to_json(), sort_keys=True, allow_nan=False)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8") as f:
-                f.write(text)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
-        return path
+        return write_atomic(path, text, durable=True)
 
     @classmethod
     def from_json(cls, data, where: str = "database", expected_mesh_sha256: str | None = None) -> "GraspDatabase":
