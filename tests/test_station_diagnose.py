@@ -1,0 +1,23 @@
+"""station.diagnose_ik: per-candidate reasons agree with the planner's IK."""
+from station.diagnose_ik import _kind, diagnose
+from station.scenario import load_scenario
+from station.trial import get_rig
+
+BOX_TOP = ["object_name=box", "planner=random", "object.drop_orientation=upright",
+           "selection.max_approach_z=-0.9"]
+
+
+def test_diagnosis_agrees_with_the_ik():
+    rows = diagnose(BOX_TOP, 0)
+    assert rows, "the box has top grasps"
+    kinds = [_kind(r) for r in rows]
+    assert "solved" in kinds  # tests/test_trial.py picks the box with this scenario and seed
+    for r in rows:
+        # a hand that penetrates the bin at the pose (pre-shaped) can never be reached by the arm
+        if r["hand@open"] not in ("free", "unreached"):
+            assert r["ik"] == "ee_collision", r
+        if r["ik"] == "ee_collision":
+            assert r["hand@open"] not in ("free",), r
+        assert r["approach_z"] <= -0.9 + 1e-9
+    # the planner instance is left as it was (no captured plan method)
+    assert "plan" not in vars(get_rig(load_scenario(None, BOX_TOP)).planner)
