@@ -16,7 +16,7 @@ import time
 
 import numpy as np
 
-from experiments.errors import UsageError
+from experiments.errors import UsageError, check_object_names
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -28,7 +28,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import trimesh
 
-    import models.objects as mo
     from planning.curvature import DEFAULT_H
     from planning.grasp_cache import resolve_object
     from planning.mesh_geometry import closest_points
@@ -37,9 +36,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.points < 1:
         raise UsageError("--points must be >= 1")
-    bad = [o for o in args.objects if o not in mo.names()]
-    if bad:
-        raise UsageError(f"unknown object(s) {', '.join(bad)}")
+    check_object_names(args.objects)
     print(f"load average at start: {os.getloadavg()[0]:.2f} (cores: {os.cpu_count()})")
     print(f"{'object':9s} {'ref ms':>8s} {'fast ms':>8s} {'ratio':>6s} {'max |diff|':>11s}")
     for name in args.objects:

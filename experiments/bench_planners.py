@@ -16,7 +16,7 @@ import os
 
 import numpy as np
 
-from experiments.errors import UsageError
+from experiments.errors import UsageError, check_object_names
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -28,14 +28,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import models.objects as mo
     from planning.grasp_cache import make_planner, resolve_object
 
     if args.grasps < 1 or args.repeats < 1:
         raise UsageError("--grasps and --repeats must be >= 1")
-    bad = [o for o in args.objects if o not in mo.names()]
-    if bad:
-        raise UsageError(f"unknown object(s) {', '.join(bad)}")
+    check_object_names(args.objects)
     print(f"load average at start: {os.getloadavg()[0]:.2f} (cores: {os.cpu_count()})")
     print(f"{'object':9s} {'NC gen':>8s} {'rand gen':>8s} {'ratio':>6s} | {'NC tot':>8s} {'rand tot':>8s} "
           f"{'ratio':>6s} | NC grasps/s (gen)  random grasps/s (gen) | cand/grasp NC  random")

@@ -13,7 +13,7 @@ import argparse
 import time
 from pathlib import Path
 
-from experiments.errors import UsageError
+from experiments.errors import UsageError, check_object_names
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -34,9 +34,7 @@ def run(args: argparse.Namespace) -> int:
     from planning import grasp_cache
 
     objects = args.objects or mo.names()
-    unknown = [o for o in objects if o not in mo.names()]
-    if unknown:
-        raise UsageError(f"unknown object(s) {', '.join(unknown)} (choose from {', '.join(mo.names())})")
+    check_object_names(objects)
     if args.grasps < 1:
         raise UsageError(f"--grasps must be >= 1, got {args.grasps}")
     out = None

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments.errors import UsageError
+from experiments.errors import UsageError, check_object_names, make_output_dir
 
 DEFAULT_OBJECTS = ["duck", "bottle", "doralogo", "box", "cylinder"]
 #: (column key, title) of the four panels: measure x metric
@@ -137,18 +137,10 @@ def plot(data: dict, path: Path) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import models.objects as mo
-
     if args.grasps < 1:
         raise UsageError("--grasps must be >= 1")
-    bad = [o for o in args.objects if o not in mo.names()]
-    if bad:
-        raise UsageError(f"unknown object(s) {', '.join(bad)} (choose from {', '.join(mo.names())})")
-    out = Path(args.out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UsageError(f"cannot create {out}: {exc}") from None
+    check_object_names(args.objects)
+    out = make_output_dir(args.out)
     data = collect(args.objects, args.grasps, args.seed)
     rows = summary_rows(data)
     md = markdown(rows, args.grasps, args.seed)

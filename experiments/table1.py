@@ -16,11 +16,10 @@ import argparse
 import csv
 import json
 import time
-from pathlib import Path
 
 import numpy as np
 
-from experiments.errors import UsageError
+from experiments.errors import UsageError, check_object_names, make_output_dir
 
 #: the paper's Table I: average time (s) to generate grasps in simulation
 PAPER_TABLE1 = {"doralogo": {"nc": 4.974, "random": 8.735},
@@ -111,18 +110,10 @@ def markdown(data: dict, n_grasps: int, repeats: int, seed: int) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    import models.objects as mo
-
     if args.grasps < 1 or args.repeats < 1:
         raise UsageError("--grasps and --repeats must be >= 1")
-    bad = [o for o in args.objects if o not in mo.names()]
-    if bad:
-        raise UsageError(f"unknown object(s) {', '.join(bad)} (choose from {', '.join(mo.names())})")
-    out = Path(args.out)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UsageError(f"cannot create {out}: {exc}") from None
+    check_object_names(args.objects)
+    out = make_output_dir(args.out)
     data = measure(args.objects, args.grasps, args.repeats, args.seed)
     md = markdown(data, args.grasps, args.repeats, args.seed)
     (out / "table1.md").write_text(md)
