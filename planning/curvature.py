@@ -194,6 +194,29 @@ def mesh_kappa(mesh, point, normal, directions, h: float = DEFAULT_H, window: fl
     return section_kappa(mesh, point, normal, directions, _check_h(h), window)
 
 
+def mesh_kappa_batch(mesh, points, normals, directions, h: float = DEFAULT_H,
+                     window: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`mesh_kappa` at many contacts of one mesh at once (the same values, faster).
+
+    Parameters
+    ----------
+    mesh : trimesh.Trimesh, m.
+    points : (c, 3) float, points on the surface, mesh frame, m.
+    normals : (c, 3) float, unit outward normals.
+    directions : (c, m, 3) float, tangent directions of each contact.
+    h, window : as :func:`mesh_kappa`.
+
+    Returns
+    -------
+    kappa : (c, m) float, 1/m (NaN rows where ``ok`` is False).
+    ok : (c,) bool, False where :func:`mesh_kappa` would raise ValueError because a
+        section plane does not cut the mesh near the point.
+    """
+    from planning.section_batch import section_kappa_batch
+
+    return section_kappa_batch(mesh, points, normals, directions, _check_h(h), window)
+
+
 @dataclass(frozen=True)
 class ConcaveEdges:
     """Mesh edges whose adjacent faces meet concavely.

@@ -21,12 +21,12 @@ On a polygon inscribed in a circle the chord over a symmetric window is
 parallel to the circle's tangent at the window's centre, so coarse and fine
 tessellations of round shapes give nearly the same value.
 
-Fast path (the default of :func:`section_kappa`): the start faces of all
-directions of one contact are found in one vectorized step, each plane's
-section points are computed only for the edges its walks visit, and a re-walk
-to a longer reach continues the previous walks.  It performs the same
-floating-point operations as the reference path (``fast=False``), so the
-values are identical (tested).
+Fast path (the default of :func:`section_kappa`, and
+:func:`planning.section_batch.section_kappa_batch` for many contacts): the start
+faces of all directions are found in one vectorized step and all walks advance
+in lockstep as numpy arrays.  It computes the section points with the same
+floating-point operations as this module's reference path (``fast=False``) and
+the same post-processing functions, so the values agree (tested to 1e-12).
 
 Only numpy is imported (the mesh is a trimesh.Trimesh).
 """
@@ -74,6 +74,7 @@ class _Topology:
         self.vertices_list = self.vertices.tolist()
         tri = self.vertices[self.faces]
         self.centroids = tri.mean(axis=1)
+        self.centroids_T = np.ascontiguousarray(self.centroids.T)  # (3, F), for column-wise distances
         # bounding-sphere radius of each face about its centroid
         self.radii = np.linalg.norm(tri - self.centroids[:, None, :], axis=2).max(axis=1)
         self.edge_lengths = np.linalg.norm(self.vertices[self.edges[:, 1]] - self.vertices[self.edges[:, 0]], axis=1)
@@ -158,82 +159,6 @@ class _Plane:
         return pts
 
 
-class _LazyPlane(_Plane):
-    """The cutting plane with crossing points computed on demand (the fast path).
-
-    Same vertex sides (one ``(V - p) @ q`` per plane) and the same section point
-    formula, evaluated with Python floats only for the edges the walk visits, so
-    the points are bitwise those of :class:`_Plane`, which builds all of them.
-    """
-
-    def __init__(self, topo: _Topology, p: np.ndarray, q: np.ndarray, d: np.ndarray | None = None):
-        self.topo = topo
-        d = (topo.vertices - p) @ q if d is None else d
-        self.d = d
-        self.pos = d >= 0.0
-        self._pos = self.pos.tolist()
-        self._dl = d.tolist()
-        self._cache: dict = {}
-
-    def crosses(self, edge: int) -> bool:
-        a, b = self.topo.edges_list[edge]
-        return self._pos[a] != self._pos[b]
-
-    def _point(self, edge: int) -> tuple:
-        x = self._cache.get(edge)
-        if x is None:
-            a, b = self.topo.edges_list[edge]
-            da, db = self._dl[a], self._dl[b]
-            t = da / (da - db)
-            va, vb = self.topo.vertices_list[a], self.topo.vertices_list[b]
-            x = (va[0] + t * (vb[0] - va[0]), va[1] + t * (vb[1] - va[1]), va[2] + t * (vb[2] - va[2]))
-            self._cache[edge] = x
-        return x
-
-    def point_on(self, edge: int) -> np.ndarray:
-        return np.array(self._point(edge))
-
-    def crossing_edges(self, face: int) -> list[int]:
-        return [e for e in self.topo.face_edges_list[face] if self.crosses(e)]
-
-    def walk(self, face: int, edge: int, p: np.ndarray, reach: float) -> list[tuple]:
-        """As :meth:`_Plane.walk`, computing only the section points it visits."""
-        return self.walk_on(self.walk_start(face, edge, p), reach)[0]
-
-    def walk_start(self, face: int, edge: int, p: np.ndarray) -> list:
-        """State of a walk leaving ``face`` through ``edge``: [points, face, edge, start face, length, open]."""
-        x = self._point(edge)
-        return [[x], face, edge, face, math.dist(x, tuple(p)), True]
-
-    def walk_on(self, state: list, reach: float) -> list:
-        """Continue a walk until ``reach`` arc length (or its end): the same steps as :meth:`_Plane.walk`."""
-        pts, face, edge, start_face, length, going = state
-        if not going:
-            return state
-        edge_faces = self.topo.edge_faces_list
-        face_edges = self.topo.face_edges_list
-        E, pos = self.topo.edges_list, self._pos
-        x = pts[-1]
-        for _ in range(_MAX_STEPS):
-            if length >= reach:
-                break
-            f0, f1 = edge_faces[edge]
-            nxt = f1 if f0 == face else f0
-            if nxt < 0 or nxt == start_face:
-                going = False
-                break
-            others = [e for e in face_edges[nxt] if e != edge and pos[E[e][0]] != pos[E[e][1]]]
-            if not others:
-                going = False
-                break
-            face, edge = nxt, others[0]
-            y = self._point(edge)
-            length += math.dist(y, x)
-            pts.append(y)
-            x = y
-        return [pts, face, edge, start_face, length, going]
-
-
 def _candidates(topo: _Topology, p: np.ndarray) -> np.ndarray:
     """Faces that may be nearest to p (where the section through p must start).
 
@@ -295,8 +220,10 @@ def _clip_window(W: float, centre: float, sharp: np.ndarray, h: float) -> float:
     return max(h / 2.0, min(W, float(np.min(np.abs(sharp - centre)))))
 
 
-def section_polyline(mesh, point, normal, direction, reach: float, candidates=None, fast: bool = True):
+def section_polyline(mesh, point, normal, direction, reach: float, candidates=None):
     """Section polyline through ``point`` in (s, z) coordinates, oriented so s increases at p.
+
+    The reference path: all section points of the plane are built up front.
 
     Returns
     -------
@@ -309,28 +236,35 @@ def section_polyline(mesh, point, normal, direction, reach: float, candidates=No
     n = np.asarray(normal, dtype=float)
     v = np.asarray(direction, dtype=float)
     q = np.array([n[1] * v[2] - n[2] * v[1], n[2] * v[0] - n[0] * v[2], n[0] * v[1] - n[1] * v[0]])
-    plane = (_LazyPlane if fast else _Plane)(topo, p, q / np.linalg.norm(q))
+    plane = _Plane(topo, p, q / np.linalg.norm(q))
     cand = _candidates(topo, p) if candidates is None else candidates
     st = _start(topo, plane, p, cand)
     if st is None:
         return None
-    return _polyline(plane, st, p, n, v, reach)
-
-
-def _polyline(plane, st, p: np.ndarray, n: np.ndarray, v: np.ndarray, reach: float):
-    """The (s, z) polyline and arc lengths from a plane and its start face (see :func:`section_polyline`)."""
     face, (ea, eb) = st
-    fwd = plane.walk(face, ea, p, reach)
-    bwd = plane.walk(face, eb, p, reach)
+    fwd = np.array(plane.walk(face, ea, p, reach))
+    bwd = np.array(plane.walk(face, eb, p, reach))
+    return oriented_sz(bwd, fwd, p, n, v, reach)
+
+
+def oriented_sz(bwd: np.ndarray, fwd: np.ndarray, p: np.ndarray, n: np.ndarray, v: np.ndarray, reach: float):
+    """(s, z) polyline and arc lengths of the two walks from p's start face, oriented so s increases at p.
+
+    Parameters
+    ----------
+    bwd, fwd : (kb, 3), (kf, 3) float, section points of the two walks (each from the start face outwards).
+    p, n, v : (3,) float, the contact point, its unit normal and the unit direction.
+    reach : float, the reach the walks were asked for, m (sets where the orientation is read).
+    """
     sz, sig = _to_sz(bwd, fwd, p, n, v)
     if _interp(sig, sz, 1e-3 * reach)[0] < _interp(sig, sz, -1e-3 * reach)[0]:
         sz, sig = sz[::-1], -sig[::-1]
     return sz, sig
 
 
-def _to_sz(bwd: list, fwd: list, p: np.ndarray, n: np.ndarray, v: np.ndarray):
-    """(s, z) polyline and arc lengths (0 at p's foot) of the points bwd[::-1] + fwd, as in :func:`_polyline`."""
-    pts = np.array(bwd[::-1] + fwd)
+def _to_sz(bwd: np.ndarray, fwd: np.ndarray, p: np.ndarray, n: np.ndarray, v: np.ndarray):
+    """(s, z) polyline and arc lengths (0 at p's foot) of the points bwd[::-1] + fwd."""
+    pts = np.concatenate((bwd[::-1], fwd))  # a fresh C-contiguous array (matmul is layout-sensitive)
     sz = np.stack([(pts - p) @ v, (pts - p) @ n], axis=1)
     seg = np.linalg.norm(np.diff(sz, axis=0), axis=1)
     sig = np.concatenate([[0.0], np.cumsum(seg)])
@@ -342,74 +276,8 @@ def _to_sz(bwd: list, fwd: list, p: np.ndarray, n: np.ndarray, v: np.ndarray):
     return sz[keep], sig[keep]
 
 
-def _polyline_resumable(plane: "_LazyPlane", st, walks, p, n, v, reach: float):
-    """As :func:`_polyline`, continuing the two walks in ``walks`` (a list, filled on the first call).
-
-    A re-walk to a longer reach continues where the last one stopped: the same steps, so
-    the same points as a walk from scratch.
-    """
-    face, (ea, eb) = st
-    if not walks:
-        walks.extend([plane.walk_start(face, ea, p), plane.walk_start(face, eb, p)])
-    walks[0] = plane.walk_on(walks[0], reach)
-    walks[1] = plane.walk_on(walks[1], reach)
-    sz, sig = _to_sz(walks[1][0], walks[0][0], p, n, v)
-    if _interp(sig, sz, 1e-3 * reach)[0] < _interp(sig, sz, -1e-3 * reach)[0]:
-        sz, sig = sz[::-1], -sig[::-1]
-    return sz, sig
-
-
-def _fast_starts(topo: _Topology, p: np.ndarray, n: np.ndarray, V: np.ndarray, cand: np.ndarray) -> list:
-    """Per direction: (lazy plane, start) or None, the start faces of all directions found at once.
-
-    The plane normals, vertex distances and section points are computed with the
-    same expressions as :func:`section_polyline` and :func:`_start` (bitwise equal).
-    """
-    Vp = topo.vertices - p
-    fe = topo.face_edges[cand]                       # (k, 3)
-    ends = topo.edges[fe]                            # (k, 3, 2)
-    out, D = [], []
-    for v in V:
-        q = np.array([n[1] * v[2] - n[2] * v[1], n[2] * v[0] - n[0] * v[2], n[0] * v[1] - n[1] * v[0]])
-        d = Vp @ (q / np.linalg.norm(q))
-        D.append(d)
-    D = np.array(D)                                  # (m, nV)
-    pos = D >= 0.0
-    cr = pos[:, ends[..., 0]] != pos[:, ends[..., 1]]          # (m, k, 3)
-    ok = cr.sum(axis=2) == 2                                   # (m, k)
-    order = np.argsort(~cr, axis=2, kind="stable")[..., :2]
-    e2 = np.take_along_axis(np.broadcast_to(fe, cr.shape), order, axis=2)   # (m, k, 2)
-    ee = topo.edges[e2]                                        # (m, k, 2, 2)
-    rows = np.arange(len(V))[:, None, None]
-    da, db = D[rows, ee[..., 0]], D[rows, ee[..., 1]]          # (m, k, 2)
-    va, vb = topo.vertices[ee[..., 0]], topo.vertices[ee[..., 1]]
-    # faces the plane does not cross give NaNs here; they are masked out by ``ok``
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t = da / (da - db)
-        x = va + t[..., None] * (vb - va)                      # (m, k, 2, 3)
-        ab = x[:, :, 1] - x[:, :, 0]
-        L2 = np.einsum("mij,mij->mi", ab, ab)
-        s = np.where(L2 > 0, np.einsum("mij,mij->mi", p - x[:, :, 0], ab) / np.where(L2 > 0, L2, 1.0), 0.0)
-        foot = x[:, :, 0] + np.clip(s, 0.0, 1.0)[..., None] * ab
-        dist = np.linalg.norm(foot - p, axis=2)
-    dist = np.where(ok, dist, np.inf)
-    for j in range(len(V)):
-        if not ok[j].any():
-            out.append(None)
-            continue
-        best = int(np.argmin(dist[j]))
-        plane = _LazyPlane(topo, p, None, D[j])
-        out.append((plane, (int(cand[best]), [int(e2[j, best, 0]), int(e2[j, best, 1])])))
-    return out
-
-
-def section_kappa(mesh, point, normal, directions, h: float, window: float | None,
-                  fast: bool = True) -> np.ndarray:
-    """kappa per direction from mesh sections (see the module docstring). Shape (m,).
-
-    ``fast=False`` runs the reference path (all section points of each plane built
-    up front); the default computes only the points the walks visit -- same values.
-    """
+def prepare_directions(point, normal, directions, window):
+    """Validated p (3,), unit n (3,), unit tangent directions V (m, 3) and the fixed window (or None)."""
     p = np.asarray(point, dtype=float)
     n = np.asarray(normal, dtype=float)
     if p.shape != (3,) or n.shape != (3,):
@@ -425,53 +293,98 @@ def section_kappa(mesh, point, normal, directions, h: float, window: float | Non
     if np.any(norms < 1e-9):
         raise ValueError("a direction is parallel to the normal")
     V = V / norms[:, None]
+    W_fixed = None
     if window is not None:
         W_fixed = float(window)
         if not np.isfinite(W_fixed) or W_fixed <= 0:
             raise ValueError(f"window must be > 0, got {window}")
+    return p, n, V, W_fixed
+
+
+def local_spacing(topo: _Topology, cand: np.ndarray) -> float:
+    """Median length of the edges of the candidate faces near p, m (the window's first guess)."""
+    return float(np.median(topo.edge_lengths[topo.face_edges[cand].ravel()]))
+
+
+def initial_window(h: float, W_fixed: float | None, local: float) -> float:
+    """The window W before the first walk: the fixed one, or from the edges near p."""
+    return W_fixed if W_fixed is not None else max(h / 2.0, SPACING_FACTOR * local)
+
+
+def next_reach(sz: np.ndarray, sig: np.ndarray, h: float, W_fixed: float | None, W: float,
+               reach: float) -> tuple[float, float | None]:
+    """The window from a polyline walked to ``reach``, and the longer reach it needs (None if covered).
+
+    The window is at least the longest section segment that overlaps [-h/2, 3h/2], so every
+    chord spans more than one segment of the tessellation. None is also returned when the
+    section is shorter than asked (a closed loop or a boundary).
+    """
+    if W_fixed is None:
+        seg = np.diff(sig)
+        over = (sig[1:] >= -h / 2.0) & (sig[:-1] <= 1.5 * h)
+        longest = float(seg[over].max()) if np.any(over) else float(seg.max())
+        W = max(h / 2.0, SPACING_FACTOR * longest)
+    need = 2.0 * h + 2.0 * W
+    if need <= reach * (1 + 1e-9) or min(sig[-1], -sig[0]) < reach * (1 - 1e-9):
+        return W, None
+    return W, need
+
+
+def polyline_kappa(sz: np.ndarray, sig: np.ndarray, h: float, W: float) -> float:
+    """kappa of one direction from its oriented (s, z) polyline and window W (module docstring)."""
+    ahead = sig >= 0
+    s_ahead, sig_ahead = sz[ahead, 0], sig[ahead]
+    # first arc length ahead of p where s reaches h (on the monotone start of the branch)
+    mono = np.concatenate([[True], np.diff(s_ahead) > 0])
+    stop = np.argmin(mono) if not np.all(mono) else mono.shape[0]
+    s_m, sig_m = np.concatenate([[0.0], s_ahead[:stop]]), np.concatenate([[0.0], sig_ahead[:stop]])
+    if s_m[-1] >= h:
+        sig_h = float(np.interp(h, s_m, sig_m))
+    else:
+        sig_h = h
+    # a window never reaches across a sharp turn of the section (an edge of the object)
+    # farther than h / 2 from its centre
+    sharp = _sharp_vertices(sig, sz)
+    W0 = _clip_window(W, 0.0, sharp, h)
+    Wh = _clip_window(W, sig_h, sharp, h)
+    return (_slope(sig, sz, sig_h, Wh) - _slope(sig, sz, 0.0, W0)) / h
+
+
+NO_SECTION = "the section plane does not cut the mesh near the point (is the point on the mesh?)"
+
+
+def section_kappa(mesh, point, normal, directions, h: float, window: float | None,
+                  fast: bool = True) -> np.ndarray:
+    """kappa per direction from mesh sections (see the module docstring). Shape (m,).
+
+    ``fast=False`` runs the reference path (each direction walked on its own, all
+    section points of each plane built up front, every re-walk from scratch); the
+    default runs :func:`planning.section_batch.section_kappa_batch` (the walks of
+    all directions in lockstep) -- the same values.
+    """
+    if fast:
+        from planning.section_batch import section_kappa_batch
+
+        kappa, ok = section_kappa_batch(mesh, [point], [normal], [directions], h, window)
+        if not ok[0]:
+            raise ValueError(NO_SECTION)
+        return kappa[0]
+    p, n, V, W_fixed = prepare_directions(point, normal, directions, window)
     topo = topology(mesh)
     cand = _candidates(topo, p)
-    # first guess of the window from the edges near p (avoids most re-walks)
-    local = float(np.median(topo.edge_lengths[topo.face_edges[cand].ravel()]))
+    local = local_spacing(topo, cand)
     out = np.empty(V.shape[0])
-    starts = _fast_starts(topo, p, n, V, cand) if fast else None
     for j, v in enumerate(V):
-        W = W_fixed if window is not None else max(h / 2.0, SPACING_FACTOR * local)
+        W = initial_window(h, W_fixed, local)
         reach = 2.0 * h + 2.0 * W
-        walks: list = []
         while True:
-            if fast:
-                res = None if starts[j] is None else _polyline_resumable(*starts[j], walks, p, n, v, reach)
-            else:
-                res = section_polyline(mesh, p, n, v, reach, cand, fast=False)
+            res = section_polyline(mesh, p, n, v, reach, cand)
             if res is None:
-                raise ValueError("the section plane does not cut the mesh near the point (is the point on the mesh?)")
+                raise ValueError(NO_SECTION)
             sz, sig = res
-            if window is None:
-                # window: at least the longest section segment that overlaps [-h/2, 3h/2],
-                # so every chord spans more than one segment of the tessellation
-                seg = np.diff(sig)
-                over = (sig[1:] >= -h / 2.0) & (sig[:-1] <= 1.5 * h)
-                longest = float(seg[over].max()) if np.any(over) else float(seg.max())
-                W = max(h / 2.0, SPACING_FACTOR * longest)
-            need = 2.0 * h + 2.0 * W
-            if need <= reach * (1 + 1e-9) or min(sig[-1], -sig[0]) < reach * (1 - 1e-9):
-                break  # covered, or the section is shorter than asked (closed loop / boundary)
+            W, need = next_reach(sz, sig, h, W_fixed, W, reach)
+            if need is None:
+                break
             reach = need
-        ahead = sig >= 0
-        s_ahead, sig_ahead = sz[ahead, 0], sig[ahead]
-        # first arc length ahead of p where s reaches h (on the monotone start of the branch)
-        mono = np.concatenate([[True], np.diff(s_ahead) > 0])
-        stop = np.argmin(mono) if not np.all(mono) else mono.shape[0]
-        s_m, sig_m = np.concatenate([[0.0], s_ahead[:stop]]), np.concatenate([[0.0], sig_ahead[:stop]])
-        if s_m[-1] >= h:
-            sig_h = float(np.interp(h, s_m, sig_m))
-        else:
-            sig_h = h
-        # a window never reaches across a sharp turn of the section (an edge of the object)
-        # farther than h / 2 from its centre
-        sharp = _sharp_vertices(sig, sz)
-        W0 = _clip_window(W, 0.0, sharp, h)
-        Wh = _clip_window(W, sig_h, sharp, h)
-        out[j] = (_slope(sig, sz, sig_h, Wh) - _slope(sig, sz, 0.0, W0)) / h
+        out[j] = polyline_kappa(sz, sig, h, W)
     return out

@@ -228,17 +228,47 @@ class GraspSampler(abc.ABC):
             return None
         return tuple(chosen[i] for i in sorted(chosen))
 
-    def evaluate_contacts(self, contacts) -> tuple:
-        """κ at each contact and both metrics: -> (kappa (k, m), GraspQuality)."""
+    def contact_kappa(self, grasps) -> tuple:
+        """κ at every contact of several grasps, all sections walked at once.
+
+        Parameters
+        ----------
+        grasps : sequence of g tuples of k HandContact
+
+        Returns
+        -------
+        kappa : (g, k, m) — κ along the pyramid-edge directions (1/m; NaN where failed)
+        ok : (g,) bool — False where a contact has no mesh section (mesh_kappa would raise)
+        """
         m = self.params.metric.edges
-        kappas, qc = [], []
-        for c in contacts:
-            u, dirs = contact_directions(c.n_O, m)
-            k = curvature.mesh_kappa(self.mesh, c.p_OC, c.n_O, dirs, h=self.params.kappa_h)
-            kappas.append(k)
+        cs = [c for contacts in grasps for c in contacts]
+        if not cs:
+            return np.zeros((len(grasps), 0, m)), np.ones(len(grasps), dtype=bool)
+        dirs = np.array([contact_directions(c.n_O, m)[1] for c in cs])
+        kappa, ok = curvature.mesh_kappa_batch(self.mesh, np.array([c.p_OC for c in cs]),
+                                               np.array([c.n_O for c in cs]), dirs, h=self.params.kappa_h)
+        k = len(cs) // len(grasps)
+        return kappa.reshape(len(grasps), k, m), ok.reshape(len(grasps), k).all(axis=1)
+
+    def evaluate_contacts(self, contacts, kappa: np.ndarray | None = None) -> tuple:
+        """κ at each contact and both metrics: -> (kappa (k, m), GraspQuality).
+
+        ``kappa`` (k, m), if given, is κ already computed for these contacts
+        (:meth:`contact_kappa`); otherwise it is computed here (raises ValueError
+        where a contact has no mesh section).
+        """
+        m = self.params.metric.edges
+        if kappa is None:
+            kappa, ok = self.contact_kappa([tuple(contacts)])
+            if not ok[0]:
+                raise ValueError("mesh_kappa: the section plane does not cut the mesh near a contact")
+            kappa = kappa[0]
+        qc = []
+        for c, k in zip(contacts, kappa):
+            u, _ = contact_directions(c.n_O, m)
             qc.append(Contact(point=c.p_OC, normal=c.n_O, tangent=u, curvature=k))
         quality = evaluate(Grasp(tuple(qc), com=self.com), self.params.metric)
-        return np.array(kappas), quality
+        return np.asarray(kappa), quality
 
     def plan(self, n_grasps: int, seed: int, evaluate_quality: bool = True) -> PlanResult:
         """Sample until ``n_grasps`` valid three-finger grasps (or a budget runs out).
@@ -305,20 +335,27 @@ class GraspSampler(abc.ABC):
                 valid.append((b, r, contacts))
             result.time_generate_s += time.perf_counter() - tg
             te = time.perf_counter()
-            for b, r, contacts in valid:
-                if len(result.grasps) >= n_grasps:
-                    break
+            i = 0
+            while i < len(valid) and len(result.grasps) < n_grasps:
+                # κ of as many grasps as are still needed, in one batch (candidate order is kept)
+                chunk = valid[i:i + n_grasps - len(result.grasps)]
+                i += len(chunk)
                 if evaluate_quality:
-                    try:
-                        kappa, quality = self.evaluate_contacts(contacts)
-                    except ValueError:  # mesh_kappa found no section through a contact
-                        result.n_kappa_failed += 1
-                        continue
-                else:
-                    kappa, quality = np.zeros((len(contacts), p.metric.edges)), None
-                result.grasps.append(PlannedGrasp(X_OH=batch.X_OH[b].copy(), q_open=batch.q_open[b].copy(),
-                                                  q=r.q.copy(), contacts=contacts, kappa=kappa,
-                                                  quality=quality, candidate=base + b))
+                    kappas, ok = self.contact_kappa([contacts for _, _, contacts in chunk])
+                for g, (b, r, contacts) in enumerate(chunk):
+                    if evaluate_quality:
+                        try:
+                            if not ok[g]:  # mesh_kappa found no section through a contact
+                                raise ValueError("no mesh section")
+                            kappa, quality = self.evaluate_contacts(contacts, kappas[g])
+                        except ValueError:
+                            result.n_kappa_failed += 1
+                            continue
+                    else:
+                        kappa, quality = np.zeros((len(contacts), p.metric.edges)), None
+                    result.grasps.append(PlannedGrasp(X_OH=batch.X_OH[b].copy(), q_open=batch.q_open[b].copy(),
+                                                      q=r.q.copy(), contacts=contacts, kappa=kappa,
+                                                      quality=quality, candidate=base + b))
             result.time_evaluate_s += time.perf_counter() - te
         result.time_s = time.perf_counter() - t0
         if result.status is not PlanStatus.COMPLETE and not result.message:
