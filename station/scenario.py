@@ -234,8 +234,11 @@ class GraspSelection:
     ranking_metric: Literal["expanded_l1", "expanded_linf", "standard_l1", "standard_linf"]
     max_candidates: int
     max_approach_z: float
+    database_grasps: int
 
     def __post_init__(self):
+        if self.database_grasps < 1:
+            raise ScenarioError("selection.database_grasps must be >= 1")
         if self.max_candidates < 1:
             raise ScenarioError("selection.max_candidates must be >= 1")
         if not -1.0 <= self.max_approach_z <= 1.0:

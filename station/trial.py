@@ -311,7 +311,7 @@ def load_database(scenario: Scenario):
     trials neither re-plan nor re-read them.
     """
     key = ("file", scenario.grasp_db) if scenario.grasp_db is not None else (
-        "cache", scenario.object_name, scenario.planner)
+        "cache", scenario.object_name, scenario.planner, scenario.selection.database_grasps)
     db = _DATABASES.get(key)
     if db is None:
         if scenario.grasp_db is not None:
@@ -321,7 +321,8 @@ def load_database(scenario: Scenario):
         else:
             from planning.grasp_cache import get_or_build
 
-            db = get_or_build(scenario.object_name, scenario.planner)
+            db = get_or_build(scenario.object_name, scenario.planner,
+                              n_grasps=scenario.selection.database_grasps)
         if db.header.object != scenario.object_name:
             raise ValueError(f"grasp database is for {db.header.object!r}, not {scenario.object_name!r}")
         _DATABASES[key] = db

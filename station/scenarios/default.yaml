@@ -83,7 +83,8 @@ ik:
 
 selection:
   ranking_metric: expanded_l1     # ONE rule for both planners: NC (expanded-cone) Ferrari-Canny L1 epsilon, best first
-  max_candidates: 25              # best-ranked grasps tried for feasibility before giving up
+  max_candidates: 60              # best-ranked grasps tried for feasibility before giving up
+  database_grasps: 400            # valid grasps in each cached database (same for both planners; ignored with grasp_db): a bin hides most of an object's grasps
   max_approach_z: 0.3             # keep grasps whose approach axis (palm +z) has world z-component <= this (-0.9 = top grasps only)
 
 thresholds:
