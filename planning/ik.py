@@ -219,13 +219,11 @@ class ArmIk:
             Add the minimum-distance constraint.
         """
         q_current = np.asarray(q_current, dtype=float).reshape(len(self._joints))
-        if self._reach_frame is not None and self._reach is not None:
-            p0 = self._reach_frame.CalcPoseInWorld(plant_context).translation()
-            if np.linalg.norm(X_WE.translation() - p0) > self._reach:
-                return IkResult(IkStatus.OUT_OF_REACH, None)
+        if not self.within_reach(plant_context, X_WE):
+            return IkResult(IkStatus.OUT_OF_REACH, None)
         cfg = self._config
         q_full = self._plant.GetPositions(plant_context)
-        guesses = [q_current] + [rng.uniform(self._lower, self._upper) for _ in range(cfg.num_seeds)]
+        guesses = [q_current] + self.draw_restarts(rng)
         best: Optional[IkResult] = None
         for guess in guesses:
             res = self._solve_once(plant_context, q_full, X_WE, q_current, guess, collision=False)
@@ -241,6 +239,19 @@ class ArmIk:
                 break
         self._plant.SetPositions(plant_context, q_full)
         return best if best is not None else IkResult(IkStatus.NO_SOLUTION, None)
+
+    def within_reach(self, plant_context, X_WE: RigidTransform) -> bool:
+        """False when the target is beyond the reach sphere (no solve is attempted then)."""
+        if self._reach_frame is None or self._reach is None:
+            return True
+        p0 = self._reach_frame.CalcPoseInWorld(plant_context).translation()
+        return bool(np.linalg.norm(X_WE.translation() - p0) <= self._reach)
+
+    def draw_restarts(self, rng: np.random.Generator) -> list[np.ndarray]:
+        """The ``num_seeds`` random initial guesses of one :meth:`solve` (uniform in the
+        search box). A caller that skips a solve it knows would fail calls this to keep
+        the random stream, and so every later solve, exactly as if it had solved."""
+        return [rng.uniform(self._lower, self._upper) for _ in range(self._config.num_seeds)]
 
     def _ee_blocked(self, plant_context, q_active) -> bool:
         """Whether an end-effector geometry penetrates a static geometry at ``q_active``."""

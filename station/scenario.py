@@ -215,6 +215,7 @@ class IkSettings:
     min_distance: float
     influence_distance: float
     finger_floor_penetration: float
+    hand_probe: bool
 
     def __post_init__(self):
         _nonneg("ik.finger_floor_penetration", self.finger_floor_penetration)

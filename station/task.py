@@ -34,12 +34,17 @@ import numpy as np
 from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
-from planning.ik import ArmIk, IkConfig
+from planning.ik import ArmIk, IkConfig, IkStatus
 from planning.trajectory import JointLimits, JointTrajectory, TrajectoryError, path_segment, ruckig_segment
+from station.hand_probe import HandProbe
 from station.scenario import Scenario
 
 #: m, drop points tried in the tray frame T (centre first, then towards the far side
 #: from the robot); all well inside the tray's inner floor (0.30 x 0.25 m)
+#: m, upper bound on the distance of any hand geometry point from the palm frame's
+#: origin (palm plus straight fingers, measured 0.156 m: models/dora_hand.py), for the probe margin
+HAND_REACH = 0.20
+
 DROP_OFFSETS_T = ((0.0, 0.0), (0.07, -0.05), (0.0, -0.06), (0.08, 0.0))
 
 #: ranking rules: name -> function of a GraspRecord (explicit table, no getattr-by-string)
@@ -172,9 +177,13 @@ class PickPlanner:
         The scene graph's context within the same diagram context.
     scene_graph : SceneGraph
     scenario : Scenario
+    use_hand_probe : bool
+        Skip the IK of grasp poses the hand alone cannot occupy
+        (:mod:`station.hand_probe`); the decisions are the same either way.
     """
 
-    def __init__(self, plant, context, scene_graph, scene_graph_context, scenario: Scenario):
+    def __init__(self, plant, context, scene_graph, scene_graph_context, scenario: Scenario,
+                 use_hand_probe: bool = True):
         self._plant = plant
         self._ctx = context
         self._scenario = scenario
@@ -234,6 +243,12 @@ class PickPlanner:
                          reach_origin_frame=plant.GetFrameByName("shoulder_link", self._ur5), reach=1.05,
                          ee_geometries=hand_ids, static_geometries=static)
         self._ik.lock_inactive(context)
+        # hand-alone pre-filter of grasp poses (station.hand_probe); its margin exceeds the
+        # largest hand displacement the IK tolerances allow (position box corner plus the
+        # orientation tolerance over HAND_REACH), plus 1 mm
+        self._probe = HandProbe(HAND_JOINTS) if use_hand_probe else None
+        self.probe_margin = (math.sqrt(3.0) * ik_cfg.position_tolerance
+                             + math.radians(ik_cfg.orientation_tolerance_deg) * HAND_REACH + 0.001)
         manager = scene_graph.collision_filter_manager(scene_graph_context)
         manager.Apply(CollisionFilterDeclaration().ExcludeBetween(hand_geoms, obj_set))
         # fingers may touch the bin floor (torque-limited, compliant pads): checked explicitly
@@ -249,6 +264,18 @@ class PickPlanner:
                                   np.full(len(joints), t.max_jerk),
                                   [j.position_lower_limits()[0] for j in joints],
                                   [j.position_upper_limits()[0] for j in joints])
+
+    def _hand_blocked(self, X_WH: RigidTransform, q_hand: np.ndarray, rng: np.random.Generator) -> bool:
+        """Pre-filter: the hand alone at ``X_WH`` penetrates the workcell by more than the
+        probe margin, so the grasp IK would end in ``ee_collision`` (or find no solution).
+        Its solve is skipped; the IK's random restarts are still drawn, so later solves
+        see the same random stream and every decision is the same as without the probe."""
+        if self._probe is None or not self._ik.within_reach(self._ctx, X_WH):
+            return False
+        if self._probe.deepest_penetration(X_WH, q_hand) >= -self.probe_margin:
+            return False
+        self._ik.draw_restarts(rng)
+        return True
 
     @property
     def ik(self) -> ArmIk:
@@ -381,6 +408,9 @@ class PickPlanner:
             # the arm reaches the grasp pose with the hand pre-shaped; closing is then
             # torque-limited physics (a fingertip may meet the bin floor, as in reality)
             self._set(q_start, q_pre_hand, X_WO)
+            if self._hand_blocked(X_WH, q_pre_hand, rng):
+                reject(f"grasp_ik_{IkStatus.EE_COLLISION.value}")
+                continue
             res = self._ik.solve(self._ctx, X_WH, q_start, rng)
             if not res.ok:
                 reject(f"grasp_ik_{res.status.value}")

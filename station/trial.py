@@ -164,7 +164,8 @@ class TrialRig:
         self.plan_context = self.diagram.CreateDefaultContext()
         self.simulator = Simulator(self.diagram, self.context)
         self.planner = PickPlanner(plant, plant.GetMyContextFromRoot(self.plan_context), self.scene_graph,
-                                   self.scene_graph.GetMyContextFromRoot(self.plan_context), scenario)
+                                   self.scene_graph.GetMyContextFromRoot(self.plan_context), scenario,
+                                   use_hand_probe=scenario.ik.hand_probe)
         self.object_name = scenario.object_name
         info = models.objects.info(scenario.object_name)
         self.info = info

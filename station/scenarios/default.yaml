@@ -80,6 +80,7 @@ ik:
   min_distance: 0.002             # m, minimum distance robot-environment (hand vs object filtered)
   influence_distance: 0.03        # m, pairs farther apart are ignored by the distance constraint
   finger_floor_penetration: 0.015 # m, planned finger-vs-bin-floor overlap tolerated (fingers stop on the floor under torque limits)
+  hand_probe: true                # skip the IK of grasp poses where the hand alone penetrates the bin/tray/floor (station/hand_probe.py; same decisions, less time)
 
 selection:
   ranking_metric: expanded_l1     # ONE rule for both planners: NC (expanded-cone) Ferrari-Canny L1 epsilon, best first

@@ -1,0 +1,57 @@
+"""The hand-alone workcell probe and its use as a pre-filter of grasp IK."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pydrake.math import RigidTransform, RollPitchYaw
+
+from station.build import HAND_JOINTS
+from station.hand_probe import HandProbe
+
+DB_DIR = Path(__file__).resolve().parent / "golden" / "regression_dbs"
+#: the bin's inner floor centre in W (models/workcell/workcell.dmd.yaml); the palm
+#: frame's origin is the centre of the palm's back face, the palm extends along +z
+BIN_FLOOR = np.array([0.75, 0.0, 0.40])
+
+
+@pytest.fixture(scope="module")
+def probe():
+    return HandProbe(HAND_JOINTS)
+
+
+@pytest.mark.parametrize("depth", [0.004, 0.01, 0.02])
+def test_palm_sunk_into_the_bin_floor_by_a_known_depth(probe, depth):
+    # palm facing up, its back face `depth` below the floor's top: penetration = depth
+    d = probe.deepest_penetration(RigidTransform(BIN_FLOOR - [0, 0, depth]), np.zeros(len(HAND_JOINTS)))
+    assert d == pytest.approx(-depth, abs=1e-9)
+
+
+def test_hand_in_free_space_and_fingers_on_the_floor_are_not_blocked(probe):
+    q = np.zeros(len(HAND_JOINTS))
+    assert probe.deepest_penetration(RigidTransform(BIN_FLOOR + [0, 0, 0.5]), q) == 0.0
+    # palm looking down, straight fingers (tips ~0.156 m from the palm frame): tips just
+    # above the floor, then sunk 1.6 cm into the floor plate -- fingers vs the floor
+    # plate are filtered (as in the station's planning context) -- then 6 cm down,
+    # through the plate into the bin's stand below it, which counts
+    def palm_down(height):
+        return RigidTransform(RollPitchYaw(np.pi, 0, 0), BIN_FLOOR + [0, 0, height])
+
+    assert probe.deepest_penetration(palm_down(0.16), q) == 0.0
+    assert probe.deepest_penetration(palm_down(0.14), q) == 0.0
+    assert probe.deepest_penetration(palm_down(0.10), q) < -0.01
+
+
+def test_the_probe_changes_no_decision_of_a_trial():
+    """Same trial with and without the pre-filter: identical results (the skipped IK
+    solves would have been rejected; the random stream is kept)."""
+    from experiments.campaign.specs import trial_seed
+    from station.scenario import load_scenario
+    from station.trial import run_trial
+
+    results = []
+    for probe in ("false", "true"):
+        s = load_scenario(None, ["object_name=duck", "planner=random", f"ik.hand_probe={probe}",
+                                 f"grasp_db={DB_DIR / 'duck-random.json'}"])
+        results.append(run_trial(s, trial_seed(0, "duck", 0)).comparable())
+    assert results[0]["rejections"].get("grasp_ik_ee_collision", 0) > 0, "the seed must exercise the probe"
+    assert results[0] == results[1]
