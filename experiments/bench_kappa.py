@@ -1,10 +1,18 @@
-"""``ncgrasp bench-kappa``: mesh_kappa's fast path vs its reference path, side by side.
+"""``ncgrasp bench-kappa``: mesh_kappa's fast paths vs its reference path, side by side.
 
 On seeded random surface points of each object (8 pyramid-edge directions per
-point, h = the planners' step), the two paths of
-:func:`planning.mesh_section.section_kappa` run interleaved point by point in
-one process; printed are the mean milliseconds per contact of each, their
-ratio, and the largest difference of the values (they must agree).
+point, h = the planners' step), in one process:
+
+* ``ref``: the reference path (``section_kappa(..., fast=False)``), point by point;
+* ``single``: the default single-contact path (:func:`planning.curvature.mesh_kappa`),
+  point by point, interleaved with the reference;
+* ``batch``: all points of the object in one
+  :func:`planning.curvature.mesh_kappa_batch` call (what the planners do with the
+  contacts of the grasps they still need).
+
+Printed are the mean milliseconds per contact, the ratios ref / single and
+ref / batch, and the largest difference of the values from the reference (they
+must agree).
 
     ncgrasp bench-kappa --points 60 [--objects duck bottle doralogo] [--seed 0]
 """
@@ -28,7 +36,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import trimesh
 
-    from planning.curvature import DEFAULT_H
+    from planning.curvature import DEFAULT_H, mesh_kappa, mesh_kappa_batch
     from planning.grasp_cache import resolve_object
     from planning.mesh_geometry import closest_points
     from planning.mesh_section import section_kappa
@@ -38,24 +46,33 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("--points must be >= 1")
     check_object_names(args.objects)
     print(f"load average at start: {os.getloadavg()[0]:.2f} (cores: {os.cpu_count()})")
-    print(f"{'object':9s} {'ref ms':>8s} {'fast ms':>8s} {'ratio':>6s} {'max |diff|':>11s}")
+    print(f"{'object':9s} {'ref ms':>8s} {'single':>8s} {'batch':>8s} {'ref/single':>10s} {'ref/batch':>9s} "
+          f"{'max |diff|':>11s}")
     for name in args.objects:
         mesh = resolve_object(name).mesh
         P, _ = trimesh.sample.sample_surface(mesh, args.points, seed=args.seed)
         cp, _, _, nrm = closest_points(mesh, P)
-        section_kappa(mesh, cp[0], nrm[0], contact_directions(nrm[0], 8)[1], DEFAULT_H, None)  # warm caches
-        t = {False: 0.0, True: 0.0}
-        worst = 0.0
-        for p, n in zip(cp, nrm):
-            dirs = contact_directions(n, 8)[1]
-            out = {}
-            for fast in (False, True):
+        dirs = np.array([contact_directions(n, 8)[1] for n in nrm])
+        mesh_kappa(mesh, cp[0], nrm[0], dirs[0], DEFAULT_H)  # warm caches
+        t = {"ref": 0.0, "single": 0.0}
+        out = {"ref": [], "single": []}
+        for p, n, d in zip(cp, nrm, dirs):
+            for path in ("ref", "single"):
                 t0 = time.perf_counter()
-                out[fast] = section_kappa(mesh, p, n, dirs, DEFAULT_H, None, fast=fast)
-                t[fast] += time.perf_counter() - t0
-            worst = max(worst, float(np.abs(out[True] - out[False]).max()))
+                k = (section_kappa(mesh, p, n, d, DEFAULT_H, None, fast=False) if path == "ref"
+                     else mesh_kappa(mesh, p, n, d, DEFAULT_H))
+                t[path] += time.perf_counter() - t0
+                out[path].append(k)
+        t0 = time.perf_counter()
+        kb, ok = mesh_kappa_batch(mesh, cp, nrm, dirs, DEFAULT_H)
+        t["batch"] = time.perf_counter() - t0
+        if not ok.all():
+            raise UsageError(f"{name}: {int((~ok).sum())} sampled points have no section")
+        ref = np.array(out["ref"])
+        worst = max(float(np.abs(np.array(out["single"]) - ref).max()), float(np.abs(kb - ref).max()))
         k = len(cp)
-        print(f"{name:9s} {1e3 * t[False] / k:8.2f} {1e3 * t[True] / k:8.2f} {t[False] / t[True]:6.2f} {worst:11.2e}")
+        print(f"{name:9s} {1e3 * t['ref'] / k:8.2f} {1e3 * t['single'] / k:8.2f} {1e3 * t['batch'] / k:8.2f} "
+              f"{t['ref'] / t['single']:10.2f} {t['ref'] / t['batch']:9.2f} {worst:11.2e}")
     print(f"load average at end: {os.getloadavg()[0]:.2f}; ms per contact (8 directions), {args.points} points "
-          f"per object (seed {args.seed}); ratio = reference / fast")
+          f"per object (seed {args.seed}); batch = all points in one mesh_kappa_batch call")
     return 0

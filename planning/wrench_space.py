@@ -44,6 +44,17 @@ RANK_TOL = 1e-9
 NEAR_RANK_TOL = 1e-6
 
 
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross products of (..., 3) arrays (broadcast), bitwise equal to ``np.cross(a, b)``.
+
+    The same products and differences in the same order as numpy's implementation,
+    without its per-call axis handling (which dominates for small arrays).
+    """
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
 def contact_wrenches(point, forces, com, torque_scale: float) -> np.ndarray:
     """Wrenches of the edge forces of one contact.
 
@@ -63,7 +74,7 @@ def contact_wrenches(point, forces, com, torque_scale: float) -> np.ndarray:
     if r.shape[0] == 2:
         tau = (r[0] * f[:, 1] - r[1] * f[:, 0])[:, None]
     else:
-        tau = np.cross(r[None, :], f)
+        tau = cross3(r[None, :], f)
     return np.hstack([f, tau / torque_scale])
 
 
@@ -147,7 +158,7 @@ def l1_metrics(wrenches: np.ndarray) -> HullMetrics:
 class _Faces:
     """Faces of one contact polytope, indices into its vertex array (row 0 = apex 0)."""
 
-    by_dim: dict[int, list[tuple[int, ...]]]
+    by_dim: dict[int, tuple[tuple[int, ...], ...]]
 
 
 def _convex_polygon_ccw(b: np.ndarray) -> list[int]:
@@ -204,14 +215,37 @@ def _base_faces(radii: np.ndarray, angles: np.ndarray, planar: bool) -> list[tup
     return faces
 
 
+#: pyramid_faces results by (radii, angles, planar) bytes: most cones repeat exactly (every
+#: standard cone has r_j = mu; expanded cones of contacts without concavity too)
+_FACES_CACHE: dict[tuple, _Faces] = {}
+_FACES_CACHE_MAX = 4096
+
+
 def pyramid_faces(radii: np.ndarray, angles: np.ndarray, planar: bool) -> _Faces:
-    """Faces of conv({0} U {t + r_j v_j}): the apex, the base faces and their cones."""
+    """Faces of conv({0} U {t + r_j v_j}): the apex, the base faces and their cones.
+
+    A deterministic function of its arguments, memoized on their exact values (the
+    returned face lists are shared between calls: read them, never modify them).
+    """
+    radii = np.ascontiguousarray(radii, dtype=float)
+    angles = np.ascontiguousarray(angles, dtype=float)
+    key = (radii.tobytes(), angles.tobytes(), bool(planar))
+    faces = _FACES_CACHE.get(key)
+    if faces is None:
+        faces = _pyramid_faces(radii, angles, planar)
+        if len(_FACES_CACHE) >= _FACES_CACHE_MAX:
+            _FACES_CACHE.clear()
+        _FACES_CACHE[key] = faces
+    return faces
+
+
+def _pyramid_faces(radii: np.ndarray, angles: np.ndarray, planar: bool) -> _Faces:
     by_dim: dict[int, list[tuple[int, ...]]] = {}
     by_dim.setdefault(0, []).append((0,))
     for dim, verts in _base_faces(radii, angles, planar):
         by_dim.setdefault(dim, []).append(verts)
         by_dim.setdefault(dim + 1, []).append((0,) + verts)
-    return _Faces(by_dim)
+    return _Faces({d: tuple(v) for d, v in by_dim.items()})  # shared by the cache: tuples
 
 
 # --------------------------------------------------------------------------
@@ -261,7 +295,7 @@ def _null_of_columns(M: np.ndarray) -> np.ndarray:
     if q == 2:
         return np.stack([M[:, 1, 0], -M[:, 0, 0]], axis=1)
     if q == 3:
-        return np.cross(M[:, :, 0], M[:, :, 1])
+        return cross3(M[:, :, 0], M[:, :, 1])
     rows = _MINOR_ROWS.get(q)
     if rows is None:
         rows = np.array([[j for j in range(q) if j != k] for k in range(q)])
