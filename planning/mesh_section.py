@@ -25,8 +25,12 @@ Fast path (the default of :func:`section_kappa`, and
 :func:`planning.section_batch.section_kappa_batch` for many contacts): the start
 faces of all directions are found in one vectorized step and all walks advance
 in lockstep as numpy arrays.  It computes the section points with the same
-floating-point operations as this module's reference path (``fast=False``) and
-the same post-processing functions, so the values agree (tested to 1e-12).
+floating-point operations as this module's reference path (``fast=False``), and
+:mod:`planning.section_post` repeats this module's post-processing row-wise with
+the same expressions, so the values agree (tested to 1e-12; bitwise in practice).
+Its gain comes from many contacts per call (the planners pass all contacts of
+the grasps they still need); for a single contact it costs about as much as
+the reference path, or more (``ncgrasp bench-kappa``).
 
 Only numpy is imported (the mesh is a trimesh.Trimesh).
 """
@@ -70,8 +74,6 @@ class _Topology:
         # plain lists for the sequential walk (fast scalar indexing)
         self.edge_faces_list = ef.tolist()
         self.face_edges_list = self.face_edges.tolist()
-        self.edges_list = self.edges.tolist()
-        self.vertices_list = self.vertices.tolist()
         tri = self.vertices[self.faces]
         self.centroids = tri.mean(axis=1)
         self.centroids_T = np.ascontiguousarray(self.centroids.T)  # (3, F), for column-wise distances

@@ -14,7 +14,8 @@ same points.  A walk stops where the reference's Python-float arc length
 (``math.dist`` sums) first reaches the reach; here the length is summed with
 numpy, and where that sum is within a relative 1e-10 of the reach the exact
 Python sum is recomputed to decide.  The (s, z) polylines, windows, re-walks and
-kappa then go through the very functions the reference path uses.
+kappa are then computed for all planes at once by :mod:`planning.section_post`,
+row-wise with the reference path's expressions.
 
 Only numpy is imported (the mesh is a trimesh.Trimesh).
 """

@@ -237,7 +237,7 @@ def _surface_points(mesh, n, seed):
 
 
 def test_mesh_kappa_fast_path_equals_the_reference_path():
-    """The default (lazy planes, shared start-face search, resumed walks) gives the reference values."""
+    """The default (planning.section_batch: lockstep walks, padded post-processing) gives the reference values."""
     from planning.mesh_section import section_kappa
 
     rng = np.random.default_rng(11)
