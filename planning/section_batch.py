@@ -227,14 +227,16 @@ def section_kappa_batch(mesh, points, normals, directions, h: float, window: flo
         raise ValueError("points, normals and directions must have one entry per contact")
     topo = ms.topology(mesh)
     c = len(points)
+    if c == 0:
+        return np.zeros((0, 0)), np.zeros(0, dtype=bool)
     prep = [ms.prepare_directions(points[i], normals[i], directions[i], window) for i in range(c)]
-    m = prep[0][2].shape[0] if c else 0
+    m = prep[0][2].shape[0]
     if any(V.shape[0] != m for _, _, V, _ in prep):
         raise ValueError("every contact must have the same number of directions")
     P = np.array([p for p, _, _, _ in prep]).reshape(c, 3)
     N = np.array([n for _, n, _, _ in prep]).reshape(c, 3)
     V = np.array([V for _, _, V, _ in prep]).reshape(c, m, 3)
-    W_fixed = prep[0][3] if c else None
+    W_fixed = prep[0][3]
     D, face, edges, local = _starts(topo, P, N, V)
     W0 = np.array([ms.initial_window(h, W_fixed, float(x)) for x in local])
     owner = np.repeat(np.arange(c), m)

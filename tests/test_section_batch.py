@@ -121,6 +121,8 @@ def test_batch_rejects_malformed_input():
         section_kappa_batch(mesh, [p, p], [n, n], [[[1.0, 0, 0]], [[1.0, 0, 0], [0, 1.0, 0]]], H)
     with pytest.raises(ValueError, match="h"):
         section_kappa_batch(mesh, [p], [n], [[[1.0, 0, 0]]], -1.0)
+    kappa, ok = section_kappa_batch(mesh, np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 8, 3)), H)
+    assert kappa.shape[0] == 0 and ok.shape == (0,)
 
 
 def test_interp_rows_is_np_interp_exactly():
