@@ -38,9 +38,9 @@ from pydrake.multibody.parsing import LoadModelDirectives, Parser, ProcessModelD
 from pydrake.multibody.meshcat import ContactVisualizer, ContactVisualizerParams
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
-from pydrake.systems.controllers import InverseDynamics, PidController
+from pydrake.systems.controllers import InverseDynamics
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import Adder, MatrixGain
+from pydrake.systems.primitives import Adder, MatrixGain, Multiplexer
 
 import models
 import models.objects
@@ -221,15 +221,18 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None):
         n_b = len(base_v)
         if n_b != 3:
             raise RuntimeError("the mobile base must be a planar joint (x, y, yaw)")
-        base_pid = builder.AddNamedSystem("base_pd", PidController(
-            kp=np.array([arm_cfg.base_kp, arm_cfg.base_kp, arm_cfg.base_yaw_kp]), ki=np.zeros(n_b),
-            kd=np.array([arm_cfg.base_kd, arm_cfg.base_kd, arm_cfg.base_yaw_kd])))
-        builder.Connect(plant.get_state_output_port(base), base_pid.get_input_port_estimated_state())
-        builder.ExportInput(base_pid.get_input_port_desired_state(), "base_desired_state")
+        # stateless PD as applied generalized force: tau = Kp (q_d - q) + Kd (v_d - v) on
+        # [x; x_d] (a PidController with ki = 0 computes the same but carries an integral
+        # state, which makes the diagram hybrid: the simulator then integrates it every step)
+        kp = np.diag([arm_cfg.base_kp, arm_cfg.base_kp, arm_cfg.base_yaw_kp])
+        kd = np.diag([arm_cfg.base_kd, arm_cfg.base_kd, arm_cfg.base_yaw_kd])
         embed = np.zeros((nv, n_b))
         embed[base_v, np.arange(n_b)] = 1.0
-        applied = builder.AddNamedSystem("base_force", MatrixGain(embed))
-        builder.Connect(base_pid.get_output_port_control(), applied.get_input_port())
+        stack = builder.AddNamedSystem("base_state_and_desired", Multiplexer(input_sizes=[2 * n_b, 2 * n_b]))
+        builder.Connect(plant.get_state_output_port(base), stack.get_input_port(0))
+        builder.ExportInput(stack.get_input_port(1), "base_desired_state")
+        applied = builder.AddNamedSystem("base_pd", MatrixGain(embed @ np.hstack([-kp, -kd, kp, kd])))
+        builder.Connect(stack.get_output_port(0), applied.get_input_port())
         builder.Connect(applied.get_output_port(), plant.get_applied_generalized_force_input_port())
 
     # ---- gravity compensation of arm + lifter (feed-forward actuation)

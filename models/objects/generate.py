@@ -55,7 +55,12 @@ COACD_PARAMS = {
     "mcts_max_depth": 2,
     "pca": False,
     "merge": True,
-    "max_ch_vertex": 128,
+    # each piece's hull is decimated to at most this many vertices (<= 396 faces):
+    # contact surfaces against the compliant hand and bin cost in proportion to
+    # the rigid piece's triangles (pieces of up to 1664 faces made the duck ~25 %
+    # slower to simulate); the pieces' union loses ~2 % of the volume (~0.3 mm)
+    "decimate": True,
+    "max_ch_vertex": 200,
     "seed": 0,
 }
 
