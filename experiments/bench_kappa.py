@@ -3,9 +3,10 @@
 On seeded random surface points of each object (8 pyramid-edge directions per
 point, h = the planners' step), in one process:
 
-* ``ref``: the reference path (``section_kappa(..., fast=False)``), point by point;
-* ``single``: the default single-contact path (:func:`planning.curvature.mesh_kappa`),
-  point by point, interleaved with the reference;
+* ``ref``: the reference path (``section_kappa(..., fast=False)``, which
+  :func:`planning.curvature.mesh_kappa` runs for its one contact), point by point;
+* ``single``: the batched path on one contact at a time (``section_kappa(...,
+  fast=True)``), interleaved with the reference;
 * ``batch``: all points of the object in one
   :func:`planning.curvature.mesh_kappa_batch` call (what the planners do with the
   contacts of the grasps they still need).
@@ -53,14 +54,15 @@ def run(args: argparse.Namespace) -> int:
         P, _ = trimesh.sample.sample_surface(mesh, args.points, seed=args.seed)
         cp, _, _, nrm = closest_points(mesh, P)
         dirs = np.array([contact_directions(n, 8)[1] for n in nrm])
-        mesh_kappa(mesh, cp[0], nrm[0], dirs[0], DEFAULT_H)  # warm caches
+        mesh_kappa(mesh, cp[0], nrm[0], dirs[0], DEFAULT_H)  # warm caches (mesh topology)
+        section_kappa(mesh, cp[0], nrm[0], dirs[0], DEFAULT_H, None, fast=True)
         t = {"ref": 0.0, "single": 0.0}
         out = {"ref": [], "single": []}
         for p, n, d in zip(cp, nrm, dirs):
             for path in ("ref", "single"):
                 t0 = time.perf_counter()
                 k = (section_kappa(mesh, p, n, d, DEFAULT_H, None, fast=False) if path == "ref"
-                     else mesh_kappa(mesh, p, n, d, DEFAULT_H))
+                     else section_kappa(mesh, p, n, d, DEFAULT_H, None, fast=True))
                 t[path] += time.perf_counter() - t0
                 out[path].append(k)
         t0 = time.perf_counter()

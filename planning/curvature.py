@@ -191,12 +191,15 @@ def mesh_kappa(mesh, point, normal, directions, h: float = DEFAULT_H, window: fl
     """
     from planning.mesh_section import section_kappa
 
-    return section_kappa(mesh, point, normal, directions, _check_h(h), window)
+    # one contact: the reference path is as fast as the batched one or faster (the batch's
+    # lockstep machinery pays off from a few contacts per call on: use mesh_kappa_batch)
+    return section_kappa(mesh, point, normal, directions, _check_h(h), window, fast=False)
 
 
 def mesh_kappa_batch(mesh, points, normals, directions, h: float = DEFAULT_H,
                      window: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`mesh_kappa` at many contacts of one mesh at once (the same values, faster).
+    """:func:`mesh_kappa` at many contacts of one mesh at once (the same values, faster
+    from a few contacts per call on).
 
     Parameters
     ----------

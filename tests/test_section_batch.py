@@ -70,8 +70,10 @@ def test_batch_equals_reference_on_the_shipped_meshes(name):
     assert ok[:14].all()                                  # the random surface points all succeed
     assert np.all(np.isfinite(kappa[ok])) and np.all(np.isnan(kappa[~ok]))
     np.testing.assert_allclose(kappa[ok], ref[ok], rtol=0, atol=1e-12)
-    # the single-contact fast path (mesh_kappa's) is the same computation
+    # the batched path on one contact at a time, and mesh_kappa, give the same values
     for i in np.flatnonzero(ok)[::5]:
+        np.testing.assert_allclose(section_kappa(mesh, P[i], N[i], D[i], H, None, fast=True), ref[i],
+                                   rtol=0, atol=1e-12)
         np.testing.assert_allclose(curvature.mesh_kappa(mesh, P[i], N[i], D[i], h=H), ref[i], rtol=0, atol=1e-12)
 
 
@@ -99,6 +101,8 @@ def test_batch_flags_exactly_the_contacts_the_reference_rejects():
     with pytest.raises(ValueError):  # along +x the section is far from p and degenerate; along +y none
         section_kappa(mesh, P[1], N[1], D[1], H, None, fast=False)
     with pytest.raises(ValueError, match="does not cut"):
+        section_kappa(mesh, P[1], N[1], D[1], H, None, fast=True)
+    with pytest.raises(ValueError):
         curvature.mesh_kappa(mesh, P[1], N[1], D[1], h=H)
     kappa, ok = section_kappa_batch(mesh, P, N, D, H)
     assert ok.tolist() == [True, False, True]
