@@ -45,6 +45,27 @@ def test_counts_rates_intervals_and_fisher():
         assert label in md
 
 
+def test_pooled_over_objects_sums_cells_and_tests_the_sums():
+    rows = _rows({("duck", "nc"): ["success"] * 4 + ["fail_sliding"] * 6,
+                  ("duck", "random"): ["success"] * 2 + ["fail_motion_planning"] * 8,
+                  ("bottle", "nc"): ["success_sliding"] * 5 + ["fail_motion_planning"] * 5,
+                  ("bottle", "random"): ["success"] + ["fail_sliding"] * 9})
+    s = summarize(rows, ["duck", "bottle"], ["nc", "random"], {"n_trials": 10})
+    pooled = s["pooled"]
+    assert pooled["cells"]["nc"]["total_success"]["k"] == 9 and pooled["cells"]["nc"]["n"] == 20
+    assert pooled["cells"]["random"]["outcomes"]["fail_sliding"]["k"] == 9
+    f = pooled["campaign"]
+    assert f["total_success"]["table"] == [[9, 11], [3, 17]]
+    assert f["total_success"]["p_value"] == pytest.approx(fisher_2x2(9, 11, 3, 17).p_value)
+    assert f["fail_sliding"]["table"] == [[6, 14], [9, 11]]
+    # the paper's pooled counts: duck + bottle, NC vs random total success
+    paper_nc = sum(PAPER_TABLE2[o, "nc"]["success"] + PAPER_TABLE2[o, "nc"]["success_sliding"] for o in ("duck", "bottle"))
+    paper_rand = sum(PAPER_TABLE2[o, "random"]["success"] + PAPER_TABLE2[o, "random"]["success_sliding"]
+                     for o in ("duck", "bottle"))
+    assert pooled["paper"]["total_success"]["table"] == [[paper_nc, 20 - paper_nc], [paper_rand, 20 - paper_rand]]
+    assert "all objects (pooled)" in table2_markdown(s)
+
+
 def test_objects_without_paper_column_and_single_planner():
     rows = _rows({("box", "nc"): ["success", "success"]})
     s = summarize(rows, ["box"], ["nc"], {})

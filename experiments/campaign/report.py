@@ -91,13 +91,34 @@ def summarize(rows: Sequence[Mapping[str, Any]], objects: Sequence[str], planner
             if (obj, "nc") in PAPER_TABLE2:
                 entry["paper"] = _fisher(PAPER_TABLE2[obj, "nc"], PAPER_TABLE2[obj, "random"])
             fisher[obj] = entry
+    pooled = _pooled(counts, objects, planners) if fisher else None
     errors = [{"trial_id": r["trial_id"], **(r.get("engine_error") or {"kind": "trial",
                "message": "the trial reported outcome 'error'"})}
               for r in rows if r["outcome"] == "error"]
     for e in errors:
         e.pop("detail", None)
     return {"campaign": dict(campaign), "objects": list(objects), "planners": list(planners),
-            "confidence": CONFIDENCE, "cells": cells, "fisher": fisher, "errors": errors}
+            "confidence": CONFIDENCE, "cells": cells, "fisher": fisher, "pooled": pooled, "errors": errors}
+
+
+def _sum_counts(parts: Sequence[Mapping[str, int]]) -> dict[str, int]:
+    return {o: sum(int(p.get(o, 0)) for p in parts) for o in OUTCOMES}
+
+
+def _pooled(counts: Mapping[tuple[str, str], Mapping[str, int]], objects: Sequence[str],
+            planners: Sequence[str]) -> dict[str, Any]:
+    """NC vs random over all objects together: summed counts per planner, their
+    Wilson intervals and the two Fisher tests (ours, and the paper's when it has
+    every object)."""
+    ours = {pl: _sum_counts([counts[obj, pl] for obj in objects]) for pl in ("nc", "random")}
+    out: dict[str, Any] = {"objects": list(objects),
+                           "cells": {pl: _cell(c) for pl, c in ours.items()},
+                           "campaign": _fisher(ours["nc"], ours["random"]), "paper": None}
+    if all((obj, pl) in PAPER_TABLE2 for obj in objects for pl in ("nc", "random")):
+        paper = {pl: _sum_counts([PAPER_TABLE2[obj, pl] for obj in objects]) for pl in ("nc", "random")}
+        out["paper"] = _fisher(paper["nc"], paper["random"])
+        out["paper_cells"] = {pl: _cell(c) for pl, c in paper.items()}
+    return out
 
 
 # ------------------------------------------------------------------ formatting
@@ -173,6 +194,18 @@ def table2_markdown(summary: Mapping[str, Any]) -> str:
             out.append(f"| {obj} | {_fmt_p(ours['total_success'])} | {_fmt_p(ours['fail_sliding'])} | "
                        + (f"{_fmt_p(paper['total_success'])} | {_fmt_p(paper['fail_sliding'])} |"
                           if paper else "– | – |"))
+        pooled = summary.get("pooled")
+        if pooled and len(pooled["objects"]) > 1:
+            ours, paper = pooled["campaign"], pooled.get("paper")
+            out.append(f"| all objects (pooled) | {_fmt_p(ours['total_success'])} | {_fmt_p(ours['fail_sliding'])} | "
+                       + (f"{_fmt_p(paper['total_success'])} | {_fmt_p(paper['fail_sliding'])} |"
+                          if paper else "– | – |"))
+            out += ["", "Pooled over objects (ours): "
+                    + "; ".join(f"{pl} total success {_fmt_prop(pooled['cells'][pl]['total_success'])}, "
+                                f"fail (sliding) {_fmt_prop(pooled['cells'][pl]['outcomes']['fail_sliding'])}, "
+                                f"fail (motion planning) "
+                                f"{_fmt_prop(pooled['cells'][pl]['outcomes']['fail_motion_planning'])}"
+                                for pl in ("nc", "random")) + "."]
     if summary["errors"]:
         out += ["", f"## Errors ({len(summary['errors'])})", ""]
         for e in summary["errors"][:50]:
