@@ -66,6 +66,24 @@ def test_pooled_over_objects_sums_cells_and_tests_the_sums():
     assert "all objects (pooled)" in table2_markdown(s)
 
 
+def test_grip_summary_loss_phases_and_median_slip():
+    phases = {"closed": 4.0, "lifted": 6.0, "turned": 8.0, "arrive": 10.0, "end": 12.0}
+
+    def row(i, outcome, t_loss=None, slip=None):
+        return {"trial_id": f"duck/nc/{i:04d}", "object_name": "duck", "planner": "nc", "index": i,
+                "outcome": outcome, "engine_error": None, "grasp_metrics": None,
+                "result": {"time_of_loss": t_loss, "phases": phases,
+                           "slip": None if slip is None else {"max_distance": slip}}}
+
+    rows = [row(0, "fail_sliding", 5.0), row(1, "fail_sliding", 6.0), row(2, "fail_sliding", 9.5),
+            row(3, "success", slip=0.004), row(4, "success_sliding", slip=0.030),
+            row(5, "success_sliding", slip=0.020), row(6, "fail_motion_planning")]
+    g = summarize(rows, ["duck"], ["nc"], {})["grip"]["duck/nc"]
+    assert g["fail_sliding_phase"] == {"lift": 2, "transport": 1}
+    assert g["delivered"] == 3 and g["delivered_median_slip_m"] == pytest.approx(0.020)
+    assert "lift 2, transport 1" in table2_markdown(summarize(rows, ["duck"], ["nc"], {}))
+
+
 def test_objects_without_paper_column_and_single_planner():
     rows = _rows({("box", "nc"): ["success", "success"]})
     s = summarize(rows, ["box"], ["nc"], {})

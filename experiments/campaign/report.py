@@ -92,13 +92,57 @@ def summarize(rows: Sequence[Mapping[str, Any]], objects: Sequence[str], planner
                 entry["paper"] = _fisher(PAPER_TABLE2[obj, "nc"], PAPER_TABLE2[obj, "random"])
             fisher[obj] = entry
     pooled = _pooled(counts, objects, planners) if fisher else None
+    grip = {cell_key(obj, pl): _grip(rows, obj, pl) for obj in objects for pl in planners}
     errors = [{"trial_id": r["trial_id"], **(r.get("engine_error") or {"kind": "trial",
                "message": "the trial reported outcome 'error'"})}
               for r in rows if r["outcome"] == "error"]
     for e in errors:
         e.pop("detail", None)
     return {"campaign": dict(campaign), "objects": list(objects), "planners": list(planners),
-            "confidence": CONFIDENCE, "cells": cells, "fisher": fisher, "pooled": pooled, "errors": errors}
+            "confidence": CONFIDENCE, "cells": cells, "fisher": fisher, "pooled": pooled, "grip": grip,
+            "errors": errors}
+
+
+#: trial phases between the end of closing and the release, in order: (name, the
+#: TrialResult.phases key at which the phase ends)
+LOSS_PHASES = (("closing", "closed"), ("lift", "lifted"), ("base turn", "turned"),
+               ("transport", "arrive"), ("at the tray", "end"))
+
+
+def _loss_phase(result: Mapping[str, Any]) -> str:
+    """Phase of the trial in which the object was lost (from ``time_of_loss``)."""
+    t, phases = result.get("time_of_loss"), result.get("phases") or {}
+    if t is None:
+        return "unknown"
+    for name, end in LOSS_PHASES:
+        if end in phases and t <= phases[end]:
+            return name
+    return "unknown"
+
+
+def _grip(rows: Sequence[Mapping[str, Any]], obj: str, planner: str) -> dict[str, Any]:
+    """How the executed grasps held: phase of each sliding failure, and the median of the
+    delivered objects' maximum slip in the palm frame (m). Rows without a station
+    ``result`` (other trial functions) are skipped."""
+    lost: dict[str, int] = {}
+    slips = []
+    for r in rows:
+        res = r.get("result")
+        if r["object_name"] != obj or r["planner"] != planner or not isinstance(res, Mapping):
+            continue
+        if r["outcome"] == "fail_sliding":
+            k = _loss_phase(res)
+            lost[k] = lost.get(k, 0) + 1
+        elif r["outcome"] in ("success", "success_sliding") and isinstance(res.get("slip"), Mapping):
+            d = res["slip"].get("max_distance")
+            if d is not None:
+                slips.append(float(d))
+    slips.sort()
+    median = None
+    if slips:
+        m = len(slips) // 2
+        median = slips[m] if len(slips) % 2 else 0.5 * (slips[m - 1] + slips[m])
+    return {"fail_sliding_phase": lost, "delivered": len(slips), "delivered_median_slip_m": median}
 
 
 def _sum_counts(parts: Sequence[Mapping[str, int]]) -> dict[str, int]:
@@ -206,6 +250,16 @@ def table2_markdown(summary: Mapping[str, Any]) -> str:
                                 f"fail (motion planning) "
                                 f"{_fmt_prop(pooled['cells'][pl]['outcomes']['fail_motion_planning'])}"
                                 for pl in ("nc", "random")) + "."]
+    grip = summary.get("grip") or {}
+    if any(g["fail_sliding_phase"] or g["delivered"] for g in grip.values()):
+        out += ["", "## How the grasps held", "",
+                "Phase in which each *fail (sliding)* object was lost (from the trial's `time_of_loss`), "
+                "and the median over delivered objects of the maximum slip in the palm frame.", "",
+                "| Cell | lost during | delivered | median slip of delivered |", "|---|---|---|---|"]
+        for key, g in grip.items():
+            lost = ", ".join(f"{k} {v}" for k, v in g["fail_sliding_phase"].items()) or "–"
+            med = "–" if g["delivered_median_slip_m"] is None else f"{1000 * g['delivered_median_slip_m']:.1f} mm"
+            out.append(f"| {key} | {lost} | {g['delivered']} | {med} |")
     if summary["errors"]:
         out += ["", f"## Errors ({len(summary['errors'])})", ""]
         for e in summary["errors"][:50]:
