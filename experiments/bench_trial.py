@@ -71,11 +71,19 @@ def run(args: argparse.Namespace) -> int:
             reference = outcomes
         rows.append((name, build, statistics.mean(wall), max(wall), statistics.mean(sim),
                      sum(sim) / max(sum(sim_wall), 1e-9), sum(sim) / max(sum(wall), 1e-9),
-                     outcomes, outcomes == reference))
+                     outcomes, outcomes == reference, results))
     print(f"object={args.object} planner={args.planner} seeds={seeds} overrides={args.overrides}")
     print(f"{'config':<10} {'build s':>7} {'wall/trial s':>12} {'max s':>6} {'sim s':>6} "
           f"{'RTF sim':>7} {'RTF trial':>9}  same-as-ref  outcomes")
-    for name, build, w, wmax, s, rtf_sim, rtf_all, outcomes, same in rows:
+    for name, build, w, wmax, s, rtf_sim, rtf_all, outcomes, same, _ in rows:
         print(f"{name:<10} {build:7.2f} {w:12.2f} {wmax:6.2f} {s:6.2f} {rtf_sim:7.2f} {rtf_all:9.2f}  "
               f"{str(same):<11}  {' '.join(outcomes)}")
+    print("per trial (wall s = total: database + planning + simulation; RTF = simulated s / wall s; "
+          "full = the trial executed a grasp and ran to the release):")
+    for name, *_, results in rows:
+        for seed, r in zip(seeds, results):
+            full = r.outcome.value not in ("fail_motion_planning", "error")
+            print(f"  {name:<10} seed {seed:<10d} {r.outcome.value:<21} {'full' if full else 'no plan':<7} "
+                  f"sim {r.sim_time:6.2f} s  wall {r.wall['total']:6.2f} s (planning {r.wall.get('planning', 0.0):5.2f} s)"
+                  f"  RTF {r.sim_time / max(r.wall['total'], 1e-9):5.2f}")
     return 0
