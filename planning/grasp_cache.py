@@ -20,6 +20,7 @@ import hashlib
 import json
 import os
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -160,6 +161,12 @@ def get_or_build(object_name_or_mesh_path, planner: str, params: PlannerParams |
             return GraspDatabase.load(path, expected_mesh_sha256=sha)
         except DatabaseError as exc:
             print(f"ncgrasp: rebuilding the cached grasp database ({exc})", file=sys.stderr)
+    # first use: say so (it takes seconds to minutes, and later runs only load the file)
+    print(f"ncgrasp: building the {obj.name}/{planner} grasp database ({n_grasps} grasps, seed {seed}) "
+          f"-> {path} (once; later runs load it)", file=sys.stderr, flush=True)
+    t0 = time.perf_counter()
     db = build(obj, planner, params, n_grasps, seed)
     db.save(path)  # atomic: tmp file + os.replace
+    print(f"ncgrasp: {obj.name}/{planner}: {len(db.grasps)} grasps in {time.perf_counter() - t0:.1f} s",
+          file=sys.stderr, flush=True)
     return db
