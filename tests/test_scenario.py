@@ -40,6 +40,9 @@ def test_loader_never_shares_state():
     ("object.friction=3", "object.friction"),
     ("planner=grasp_it", "planner"),
     ("plant.time_step=-1", "plant.time_step"),
+    ("selection.database_grasps=0", "selection.database_grasps"),
+    ("selection.max_candidates=0", "selection.max_candidates"),
+    ("ik.hand_probe=1", "ik.hand_probe"),
 ])
 def test_bad_overrides_name_the_key(override, key):
     with pytest.raises(ScenarioError, match=key.replace(".", r"\.")):
