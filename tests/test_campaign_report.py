@@ -69,11 +69,17 @@ def test_pooled_over_objects_sums_cells_and_tests_the_sums():
 def test_grip_summary_loss_phases_and_median_slip():
     phases = {"closed": 4.0, "lifted": 6.0, "turned": 8.0, "arrive": 10.0, "end": 12.0}
 
+    flanges = [f"finger{i}_flange{j}" for i in (1, 2, 3) for j in (1, 2, 3)]
+
     def row(i, outcome, t_loss=None, slip=None):
+        closed = outcome != "fail_motion_planning"
+        # finger 1: 1 + 2 N, finger 2: 3 N, finger 3: i N (0 for trial 0: not loaded)
+        normal = [1.0, 2.0, 0.0, 0.0, 0.0, 3.0, 0.0, float(i), 0.0]
         return {"trial_id": f"duck/nc/{i:04d}", "object_name": "duck", "planner": "nc", "index": i,
                 "outcome": outcome, "engine_error": None, "grasp_metrics": None,
                 "result": {"time_of_loss": t_loss, "phases": phases,
-                           "slip": None if slip is None else {"max_distance": slip}}}
+                           "slip": None if slip is None else {"max_distance": slip},
+                           "tactile": {"flanges": flanges, "normal_at_closed": normal} if closed else None}}
 
     rows = [row(0, "fail_sliding", 5.0), row(1, "fail_sliding", 6.0), row(2, "fail_sliding", 9.5),
             row(3, "success", slip=0.004), row(4, "success_sliding", slip=0.030),
@@ -81,6 +87,8 @@ def test_grip_summary_loss_phases_and_median_slip():
     g = summarize(rows, ["duck"], ["nc"], {})["grip"]["duck/nc"]
     assert g["fail_sliding_phase"] == {"lift": 2, "transport": 1}
     assert g["delivered"] == 3 and g["delivered_median_slip_m"] == pytest.approx(0.020)
+    assert g["closed_grasps"] == 6 and g["closed_all_fingers_loaded"] == 5
+    assert g["closed_median_finger_normal_N"] == pytest.approx([3.0, 3.0, 2.5])
     assert "lift 2, transport 1" in table2_markdown(summarize(rows, ["duck"], ["nc"], {}))
 
 

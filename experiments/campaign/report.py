@@ -126,10 +126,14 @@ def _grip(rows: Sequence[Mapping[str, Any]], obj: str, planner: str) -> dict[str
     ``result`` (other trial functions) are skipped."""
     lost: dict[str, int] = {}
     slips = []
+    finger_forces: list[list[float]] = []
     for r in rows:
         res = r.get("result")
         if r["object_name"] != obj or r["planner"] != planner or not isinstance(res, Mapping):
             continue
+        forces = _finger_forces(res.get("tactile"))
+        if forces is not None:
+            finger_forces.append(forces)
         if r["outcome"] == "fail_sliding":
             k = _loss_phase(res)
             lost[k] = lost.get(k, 0) + 1
@@ -137,12 +141,35 @@ def _grip(rows: Sequence[Mapping[str, Any]], obj: str, planner: str) -> dict[str
             d = res["slip"].get("max_distance")
             if d is not None:
                 slips.append(float(d))
-    slips.sort()
-    median = None
-    if slips:
-        m = len(slips) // 2
-        median = slips[m] if len(slips) % 2 else 0.5 * (slips[m - 1] + slips[m])
-    return {"fail_sliding_phase": lost, "delivered": len(slips), "delivered_median_slip_m": median}
+    loaded = sum(1 for f in finger_forces if min(f) > LOADED_FINGER_N)
+    return {"fail_sliding_phase": lost, "delivered": len(slips), "delivered_median_slip_m": _median(slips),
+            "closed_grasps": len(finger_forces), "closed_all_fingers_loaded": loaded,
+            "closed_median_finger_normal_N": ([_median([f[i] for f in finger_forces])
+                                               for i in range(len(finger_forces[0]))] if finger_forces else None)}
+
+
+#: N, a finger counts as loaded after closing when its flanges' normal forces sum above this
+LOADED_FINGER_N = 0.05
+
+
+def _median(xs: Sequence[float]) -> float | None:
+    xs = sorted(xs)
+    if not xs:
+        return None
+    m = len(xs) // 2
+    return xs[m] if len(xs) % 2 else 0.5 * (xs[m - 1] + xs[m])
+
+
+def _finger_forces(tactile: Any) -> list[float] | None:
+    """Per-finger normal force (N) at the end of closing: the sum over the finger's
+    flanges of the trial's ``tactile.normal_at_closed`` (flanges named ``finger{i}_...``)."""
+    if not isinstance(tactile, Mapping) or not tactile.get("normal_at_closed") or not tactile.get("flanges"):
+        return None
+    by_finger: dict[str, float] = {}
+    for name, f in zip(tactile["flanges"], tactile["normal_at_closed"]):
+        finger = str(name).split("_")[0]
+        by_finger[finger] = by_finger.get(finger, 0.0) + float(f)
+    return [by_finger[k] for k in sorted(by_finger)]
 
 
 def _sum_counts(parts: Sequence[Mapping[str, int]]) -> dict[str, int]:
@@ -254,12 +281,20 @@ def table2_markdown(summary: Mapping[str, Any]) -> str:
     if any(g["fail_sliding_phase"] or g["delivered"] for g in grip.values()):
         out += ["", "## How the grasps held", "",
                 "Phase in which each *fail (sliding)* object was lost (from the trial's `time_of_loss`), "
-                "and the median over delivered objects of the maximum slip in the palm frame.", "",
-                "| Cell | lost during | delivered | median slip of delivered |", "|---|---|---|---|"]
+                "the median over delivered objects of the maximum slip in the palm frame, and, over the "
+                "trials that closed the hand, how many had every finger loaded "
+                f"(> {LOADED_FINGER_N} N normal force) at the end of closing and the median normal force "
+                "per finger (finger 1 opposes fingers 2 and 3; the tactile sensors count every contact "
+                "on a flange, the object's and the bin floor's).", "",
+                "| Cell | lost during | delivered | median slip of delivered | all fingers loaded | "
+                "median finger forces (N) |", "|---|---|---|---|---|---|"]
         for key, g in grip.items():
             lost = ", ".join(f"{k} {v}" for k, v in g["fail_sliding_phase"].items()) or "–"
             med = "–" if g["delivered_median_slip_m"] is None else f"{1000 * g['delivered_median_slip_m']:.1f} mm"
-            out.append(f"| {key} | {lost} | {g['delivered']} | {med} |")
+            fingers = ("–" if not g.get("closed_median_finger_normal_N") else
+                       " / ".join(f"{x:.2f}" for x in g["closed_median_finger_normal_N"]))
+            loaded = f"{g.get('closed_all_fingers_loaded', 0)} of {g.get('closed_grasps', 0)}"
+            out.append(f"| {key} | {lost} | {g['delivered']} | {med} | {loaded} | {fingers} |")
     if summary["errors"]:
         out += ["", f"## Errors ({len(summary['errors'])})", ""]
         for e in summary["errors"][:50]:
