@@ -18,6 +18,19 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 
+def _played_state(traj, hold_q, t: float) -> np.ndarray:
+    """Desired [q; v] at ``t`` from a position trajectory held at its ends (v = 0
+    outside its open time interval), or ``[hold_q; 0]`` when there is none."""
+    if traj is None:
+        q = np.asarray(hold_q, dtype=float)
+        return np.concatenate([q, np.zeros_like(q)])
+    tc = min(max(t, traj.start_time()), traj.end_time())
+    q = traj.value(tc).ravel()
+    inside = traj.start_time() < t < traj.end_time()
+    v = traj.EvalDerivative(tc, 1).ravel() if inside else np.zeros_like(q)
+    return np.concatenate([q, v])
+
+
 @dataclass(frozen=True)
 class HandStep:
     """From ``t_start`` on, the hand targets ``q`` (9,) rad (until the next step)."""
@@ -61,27 +74,11 @@ class Timeline:
 
     def base_state(self, t: float) -> np.ndarray:
         """Desired [q; v] of the mobile base at ``t`` (``base`` trajectory, held at its ends)."""
-        if self.base is None:
-            q = np.asarray(self.base_q, dtype=float)
-            return np.concatenate([q, np.zeros_like(q)])
-        tc = min(max(t, self.base.start_time()), self.base.end_time())
-        q = self.base.value(tc).ravel()
-        inside = self.base.start_time() < t < self.base.end_time()
-        v = self.base.EvalDerivative(tc, 1).ravel() if inside else np.zeros_like(q)
-        return np.concatenate([q, v])
+        return _played_state(self.base, self.base_q, t)
 
     def arm_state(self, t: float) -> np.ndarray:
         """Desired [q; v] of the active joints at time ``t``."""
-        if self.arm is None:
-            q = np.asarray(self.arm_hold, dtype=float)
-            return np.concatenate([q, np.zeros_like(q)])
-        tc = min(max(t, self.arm.start_time()), self.arm.end_time())
-        q = self.arm.value(tc).ravel()
-        if t <= self.arm.start_time() or t >= self.arm.end_time():
-            v = np.zeros_like(q)
-        else:
-            v = self.arm.EvalDerivative(tc, 1).ravel()
-        return np.concatenate([q, v])
+        return _played_state(self.arm, self.arm_hold, t)
 
     def hand_q(self, t: float) -> np.ndarray:
         current = self.hand[0].q

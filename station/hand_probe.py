@@ -18,7 +18,6 @@ end-effector check anyway, so skipping its IK solve changes no decision.
 """
 from __future__ import annotations
 
-import math
 from typing import Sequence
 
 import numpy as np
@@ -103,4 +102,4 @@ class HandProbe:
             a, b = pair.id_A, pair.id_B
             if (a in self._hand_geoms and b in self._static_geoms) or (b in self._hand_geoms and a in self._static_geoms):
                 deepest = min(deepest, float(pair.distance))
-        return deepest if math.isfinite(deepest) else 0.0
+        return deepest

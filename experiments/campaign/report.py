@@ -18,6 +18,7 @@ import io
 import json
 import math
 import os
+import statistics
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -142,22 +143,16 @@ def _grip(rows: Sequence[Mapping[str, Any]], obj: str, planner: str) -> dict[str
             if d is not None:
                 slips.append(float(d))
     loaded = sum(1 for f in finger_forces if min(f) > LOADED_FINGER_N)
-    return {"fail_sliding_phase": lost, "delivered": len(slips), "delivered_median_slip_m": _median(slips),
+    finger_medians = ([statistics.median(f[i] for f in finger_forces) for i in range(len(finger_forces[0]))]
+                      if finger_forces else None)
+    return {"fail_sliding_phase": lost, "delivered": len(slips),
+            "delivered_median_slip_m": statistics.median(slips) if slips else None,
             "closed_grasps": len(finger_forces), "closed_all_fingers_loaded": loaded,
-            "closed_median_finger_normal_N": ([_median([f[i] for f in finger_forces])
-                                               for i in range(len(finger_forces[0]))] if finger_forces else None)}
+            "closed_median_finger_normal_N": finger_medians}
 
 
 #: N, a finger counts as loaded after closing when its flanges' normal forces sum above this
 LOADED_FINGER_N = 0.05
-
-
-def _median(xs: Sequence[float]) -> float | None:
-    xs = sorted(xs)
-    if not xs:
-        return None
-    m = len(xs) // 2
-    return xs[m] if len(xs) % 2 else 0.5 * (xs[m - 1] + xs[m])
 
 
 def _finger_forces(tactile: Any) -> list[float] | None:
