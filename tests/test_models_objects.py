@@ -113,10 +113,8 @@ def test_convex_controls_are_one_piece_without_probes(name):
 
 
 def test_concave_edges_found_only_on_the_concave_objects():
-    curvature = pytest.importorskip(
-        "planning.curvature", reason="planning.curvature (metric issue) is not available yet")
-    if not hasattr(curvature, "concave_edges"):
-        pytest.skip("planning.curvature.concave_edges does not exist yet (metric issue)")
+    from planning import curvature
+
     for name in NAMES:
         mesh = _load(name)
         edges = curvature.concave_edges(mesh, np.deg2rad(5.0))
