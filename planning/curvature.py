@@ -254,13 +254,15 @@ class ConcaveEdges:
         s = self.face_normals.sum(axis=1)
         return s / np.linalg.norm(s, axis=1, keepdims=True)
 
-    def sample(self, rng: np.random.Generator, size: int | None = None):
-        """Sample points on the concave edges, uniformly by length.
+    def sample(self, rng: np.random.Generator, size: int | None = None, weights: np.ndarray | None = None):
+        """Sample points on the concave edges, uniformly by length (or by given edge weights).
 
         Parameters
         ----------
         rng : numpy Generator (explicit seed).
         size : number of samples; None for one sample.
+        weights : (E,) float >= 0, not all 0, optional — the probability of an edge is
+            proportional to it (default: the edge lengths); the point is uniform along the edge.
 
         Returns
         -------
@@ -272,8 +274,10 @@ class ConcaveEdges:
         if not isinstance(rng, np.random.Generator):
             raise TypeError("rng must be a numpy.random.Generator")
         n = 1 if size is None else int(size)
-        lengths = self.lengths
-        idx = rng.choice(len(self), size=n, p=lengths / lengths.sum())
+        w = self.lengths if weights is None else np.asarray(weights, dtype=float)
+        if w.shape != (len(self),) or not np.all(np.isfinite(w)) or np.any(w < 0) or not w.sum() > 0:
+            raise ValueError(f"weights must be {len(self)} finite values >= 0, not all 0")
+        idx = rng.choice(len(self), size=n, p=w / w.sum())
         t = rng.random(n)
         pts = self.points[idx, 0] + t[:, None] * (self.points[idx, 1] - self.points[idx, 0])
         if size is None:

@@ -41,7 +41,7 @@ DEFAULT_N_GRASPS = 100
 DEFAULT_SEED = 0
 #: bumped whenever a change of the planners' code changes the grasps a seed gives,
 #: so cached databases of older code are not reused
-ALGORITHM_VERSION = 2
+ALGORITHM_VERSION = 3
 
 
 @dataclass(frozen=True)

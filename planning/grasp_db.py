@@ -314,6 +314,7 @@ class GraspDatabase:
             joint_names=tuple(sampler.hand.joint_names), ranking=PLANNER_RANKING.get(sampler.name, ()),
             stats={"n_candidates": result.n_candidates, "n_open_penetrating": result.n_open_penetrating,
                    "n_not_three_fingers": result.n_not_three_fingers,
+                   "n_no_placement": result.n_no_placement,
                    "n_kappa_failed": result.n_kappa_failed, "time_s": result.time_s,
                    "time_generate_s": result.time_generate_s, "time_evaluate_s": result.time_evaluate_s,
                    "message": result.message})

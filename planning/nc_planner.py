@@ -62,13 +62,20 @@ class NCParams:
     roll_jitter : float — largest roll of the touch line off the edge direction (rad); per edge it is
         further bounded so the line's ends stay within half the penetration tolerance
     max_tilt : float — largest fingertip tilt β (rad); β is drawn in [b/2, 90° − b/2] ∩ [0, max_tilt]
-    placement_tries : int — finger-1 placements drawn and clearance-checked per edge point
+    placement_tries : int — finger-1 placements drawn and checked per edge point
+    edge_weighting : "length" or "adaptive" — how edges are picked: uniformly by length (the
+        paper's rule), or by length times the edge's estimated chance that an edge point gets an
+        admissible placement, learnt during the run (see :class:`EdgeStats`)
+    prior_points : float > 0 — "adaptive": weight of the prior (the run's overall rate) in each
+        edge's estimate, in edge points
     """
 
     concave_angle: float = curvature.DEFAULT_CONCAVE_ANGLE
     roll_jitter: float = float(np.deg2rad(30.0))
     max_tilt: float = float(np.pi / 2)
     placement_tries: int = 16
+    edge_weighting: str = "adaptive"
+    prior_points: float = 2.0
 
     def __post_init__(self):
         if not (np.isfinite(self.concave_angle) and self.concave_angle >= 0):
@@ -79,6 +86,41 @@ class NCParams:
             raise ValueError(f"max_tilt must be in [0, pi/2] rad, got {self.max_tilt!r}")
         if int(self.placement_tries) != self.placement_tries or self.placement_tries < 1:
             raise ValueError(f"placement_tries must be an integer >= 1, got {self.placement_tries!r}")
+        if self.edge_weighting not in ("length", "adaptive"):
+            raise ValueError(f"edge_weighting must be 'length' or 'adaptive', got {self.edge_weighting!r}")
+        if not (np.isfinite(self.prior_points) and self.prior_points > 0):
+            raise ValueError(f"prior_points must be > 0, got {self.prior_points!r}")
+
+
+class EdgeStats:
+    """Per-edge counts of edge points drawn and of those that got an admissible placement.
+
+    The estimate of edge e's rate is ``(s_e + a * r) / (t_e + a)``: its own
+    successes s_e out of t_e points, shrunk toward the run's overall rate
+    ``r = (S + 1) / (T + 2)`` with the weight of ``a`` points, so it is > 0 for
+    every edge (no edge is ever excluded) and unseen edges get the overall rate.
+
+    Parameters
+    ----------
+    n_edges : int — number of concave edges
+    prior_points : float — a, in edge points
+    """
+
+    def __init__(self, n_edges: int, prior_points: float):
+        self.tries = np.zeros(n_edges)
+        self.successes = np.zeros(n_edges)
+        self.prior_points = float(prior_points)
+
+    def record(self, edge_index: np.ndarray, success: np.ndarray) -> None:
+        """Count edge points (b,) int and whether each got an admissible placement (b,) bool."""
+        np.add.at(self.tries, edge_index, 1.0)
+        np.add.at(self.successes, edge_index, np.asarray(success, dtype=float))
+
+    def rates(self) -> np.ndarray:
+        """(E,) estimated chance per edge point, in (0, 1)."""
+        overall = (self.successes.sum() + 1.0) / (self.tries.sum() + 2.0)
+        a = self.prior_points
+        return (self.successes + a * overall) / (self.tries + a)
 
 
 def _frame_from_zy(z: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -122,6 +164,8 @@ class NCPlanner(GraspSampler):
         # half-width of the touch line: the flange's extent along it about the touch point
         self._half_width = float(np.abs((pts - self._p_touch) @ self._line).max())
         self._q_open = self.open_preshape()[None, :]
+        self._stats_rng: np.random.Generator | None = None
+        self._stats: EdgeStats | None = None
 
     def applicable(self) -> str | None:
         if len(self.edges) == 0:
@@ -132,6 +176,7 @@ class NCPlanner(GraspSampler):
     def planner_config(self) -> dict:
         return {"concave_angle": self.nc.concave_angle, "roll_jitter": self.nc.roll_jitter,
                 "max_tilt": self.nc.max_tilt, "placement_tries": self.nc.placement_tries,
+                "edge_weighting": self.nc.edge_weighting, "prior_points": self.nc.prior_points,
                 "n_concave_edges": len(self.edges),
                 "touch_flange": self._flange}
 
@@ -218,45 +263,77 @@ class NCPlanner(GraspSampler):
             q[:, s] = f.upper[s]
         return hit
 
+    #: tries per edge point checked in one vectorized round (a point stops at its first admissible try)
+    _ROUND = 4
+
+    def admissible(self, X_OH: np.ndarray, q_open: np.ndarray) -> np.ndarray:
+        """Which finger-1 placements are admissible: (b,) bool.
+
+        Admissible = finger 1 and the rest of the open hand clear the object
+        (the closing's own signed-distance test and tolerance) and fingers 2
+        and 3 surely meet the object along the closing's own path
+        (:meth:`_must_touch`).  The tests run cheapest first, each only on the
+        placements that passed the previous ones; the result does not depend
+        on that order.
+
+        Parameters
+        ----------
+        X_OH : (b, 4, 4) — palm poses in O
+        q_open : (b, n_q) — open pre-shapes with finger 1's sampled joints (rad)
+        """
+        tol = self.params.closing.penetration_tol
+        chain = self.hand.fingers[0]
+        X_HB = chain.link_poses(q_open[:, self.hand.finger_slice(0)])
+        gap = np.full(len(X_OH), np.inf)
+        for j in range(chain.n_joints):
+            gap = np.minimum(gap, chain.cells[j].min_gap(self.obj.sdf, X_OH @ X_HB[:, j]))
+        ok = gap >= -tol
+        for i in (1, 2):
+            live = np.flatnonzero(ok)
+            if len(live) == 0:
+                return ok
+            ok[live] = self._must_touch(i, X_OH[live], q_open[live, self.hand.finger_slice(i)])
+        live = np.flatnonzero(ok)
+        if len(live):
+            ok[live] = open_hand_clearance(self.hand, self.obj, X_OH[live], q_open[live], skip_finger=0) >= -tol
+        return ok
+
+    def _stats_for(self, rng: np.random.Generator) -> EdgeStats:
+        """The edge statistics of the planning run that owns ``rng`` (a new run starts fresh)."""
+        if self._stats_rng is not rng:
+            self._stats_rng, self._stats = rng, EdgeStats(len(self.edges), self.nc.prior_points)
+        return self._stats
+
     def propose(self, rng: np.random.Generator, n: int) -> CandidateBatch:
-        p_OE, e_idx = self.edges.sample(rng, n)
+        stats = self._stats_for(rng)
+        weights = None if self.nc.edge_weighting == "length" else self.edges.lengths * stats.rates()
+        p_OE, e_idx = self.edges.sample(rng, n, weights=weights)
         K = int(self.nc.placement_tries)
         X_OH, q1 = self._placements(rng, np.repeat(p_OE, K, axis=0), np.repeat(e_idx, K))
-        q_open = np.repeat(self._q_open, n * K, axis=0)
-        q_open[:, self.hand.finger_slice(0)] = q1
-        # clearance of every placement against the SDF grid: finger 1 (placed on purpose) and the
-        # rest of the open hand, with the closing's own tolerance -- before anything is closed
-        chain = self.hand.fingers[0]
-        # (finger 1 first, the rest of the hand only where finger 1 is clear)
-        tol = self.params.closing.penetration_tol
-        X_HB_all = chain.link_poses(q1)
-        gap = np.full(n * K, np.inf)
-        for j in range(chain.n_joints):
-            gap = np.minimum(gap, chain.cells[j].min_gap(self.obj.sdf, X_OH @ X_HB_all[:, j]))
-        ok = np.flatnonzero(gap >= -tol)
-        if len(ok):
-            gap[ok] = open_hand_clearance(self.hand, self.obj, X_OH[ok], q_open[ok], skip_finger=0)
-        clear = gap >= -tol
-        # preferred: a clear try whose fingers 2 and 3 must touch while closing.  The closing moves
-        # each finger along a fixed path (joint 0 from open to its limit, then joint 1, ...) until
-        # a touch; if a flange penetrates at some point of that path, the finger touched at or
-        # before it (continuity from the clear open hand), so a few points of the path tell
-        reach = clear.copy()
-        for i in (1, 2):
-            ok = np.flatnonzero(reach)
-            if len(ok) == 0:
+        X_OH, q1 = X_OH.reshape(n, K, 4, 4), q1.reshape(n, K, -1)
+        q_open = np.repeat(self._q_open[None], n, axis=0).repeat(K, axis=1)      # (n, K, n_q)
+        q_open[:, :, self.hand.finger_slice(0)] = q1
+        # each point's candidate is its first admissible try (draw order); tries are checked in
+        # rounds of _ROUND per point and a point stops at its first admissible one
+        pick = np.full(n, -1)
+        for k0 in range(0, K, self._ROUND):
+            pts = np.flatnonzero(pick < 0)
+            if len(pts) == 0:
                 break
-            touches = self._must_touch(i, X_OH[ok], q_open[ok, self.hand.finger_slice(i)])
-            reach[ok[~touches]] = False
-        clear, reach = clear.reshape(n, K), reach.reshape(n, K)
-        pick = np.where(reach.any(axis=1), np.argmax(reach, axis=1), np.argmax(clear, axis=1))
-        sel = np.arange(n) * K + pick
-        bad = ~clear[np.arange(n), pick]
+            ks = np.arange(k0, min(k0 + self._ROUND, K))
+            ok = self.admissible(X_OH[pts][:, ks].reshape(-1, 4, 4),
+                                 q_open[pts][:, ks].reshape(len(pts) * len(ks), -1)).reshape(len(pts), len(ks))
+            found = ok.any(axis=1)
+            pick[pts[found]] = ks[np.argmax(ok[found], axis=1)]
+        none = pick < 0
+        stats.record(e_idx, ~none)
+        sel = np.where(none, 0, pick)
+        rows = np.arange(n)
         n_O = self.edges.normals[e_idx]
-        fixed = tuple(None if bad[b] else HandContact(0, self._flange, p_OE[b].copy(), n_O[b].copy(), 0.0)
+        fixed = tuple(None if none[b] else HandContact(0, self._flange, p_OE[b].copy(), n_O[b].copy(), 0.0)
                       for b in range(n))
-        return CandidateBatch(X_OH=X_OH[sel], q_open=q_open[sel], close=(1, 2), fixed=fixed,
-                              skip_clearance_finger=0, rejected=bad)
+        return CandidateBatch(X_OH=X_OH[rows, sel], q_open=q_open[rows, sel], close=(1, 2), fixed=fixed,
+                              skip_clearance_finger=0, no_placement=none)
 
 
 def plan(mesh, n_grasps: int, seed: int, params: PlannerParams | None = None, hand=None,

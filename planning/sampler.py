@@ -94,6 +94,8 @@ class CandidateBatch:
         checked against ``penetration_tol`` by the proposer itself
     rejected : (b,) bool or None — candidates the proposer already found
         penetrating (counted as open-hand penetrations, not closed)
+    no_placement : (b,) bool or None — candidates for which the proposer found
+        no admissible pose (counted in ``n_no_placement``, not closed)
     """
 
     X_OH: np.ndarray
@@ -102,6 +104,7 @@ class CandidateBatch:
     fixed: tuple
     skip_clearance_finger: int | None = None
     rejected: np.ndarray | None = None
+    no_placement: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -139,6 +142,7 @@ class PlanResult:
     n_candidates: int = 0
     n_open_penetrating: int = 0
     n_not_three_fingers: int = 0
+    n_no_placement: int = 0          #: NC: edge points none of whose finger-1 placements was admissible
     n_kappa_failed: int = 0          #: valid closings dropped because mesh_kappa raised
     time_s: float = 0.0
     time_generate_s: float = 0.0     #: proposing + closing + contact extraction
@@ -309,8 +313,10 @@ class GraspSampler(abc.ABC):
                 n_b = int(np.clip(np.ceil(1.3 * (n_grasps - len(result.grasps)) / rate), 8, p.batch_size))
             batch = self.propose(rng, n_b)
             n_b = len(batch.X_OH)
-            keep = np.ones(n_b, dtype=bool) if batch.rejected is None else ~np.asarray(batch.rejected)
-            kept = np.flatnonzero(keep)
+            penetrating = np.zeros(n_b, dtype=bool) if batch.rejected is None else np.asarray(batch.rejected)
+            unplaced = np.zeros(n_b, dtype=bool) if batch.no_placement is None else np.asarray(batch.no_placement)
+            kept = np.flatnonzero(~penetrating & ~unplaced)
+            result.n_no_placement += int(np.count_nonzero(unplaced & ~penetrating))
             closed = [None] * n_b
             if len(kept):
                 for b, r in zip(kept, close_fingers(self.hand, self.obj, batch.X_OH[kept], batch.q_open[kept],
@@ -322,6 +328,8 @@ class GraspSampler(abc.ABC):
             result.n_candidates += n_b
             valid = []
             for b, r in enumerate(closed):
+                if r is None and unplaced[b] and not penetrating[b]:
+                    continue
                 if r is None or r.status is ClosingStatus.OPEN_HAND_PENETRATES:
                     result.n_open_penetrating += 1
                     continue

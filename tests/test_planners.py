@@ -181,20 +181,92 @@ def test_nc_placement_limits_clear_the_edge_wedge(nc_run):
 
 
 def test_nc_must_touch_is_sufficient(nc_run):
-    """A finger flagged as surely touching is stopped by a touch when the closing sweeps it."""
+    """Every proposed NC candidate is sure to touch with fingers 2 and 3, and the closing's sweep
+    then stops both by a touch before their limits."""
     from planning.closing import close_fingers
 
     planner, _ = nc_run
     batch = planner.propose(np.random.default_rng(3), 64)
-    kept = np.flatnonzero(~batch.rejected)
-    sure = planner._must_touch(1, batch.X_OH[kept], batch.q_open[kept, planner.hand.finger_slice(1)])
-    assert sure.any()
+    kept = np.flatnonzero(~batch.no_placement)
+    assert 0 < len(kept)
     res = close_fingers(planner.hand, planner.obj, batch.X_OH[kept], batch.q_open[kept], (1, 2),
                         planner.params.closing, skip_clearance_finger=0)
-    f = planner.hand.fingers[1]
-    for s, r in zip(sure, res):
-        if s:   # the closing's sweep stopped it by a touch before its limits
-            assert np.any(r.q[planner.hand.finger_slice(1)] < f.upper - 1e-12)
+    for i in (1, 2):
+        sure = planner._must_touch(i, batch.X_OH[kept], batch.q_open[kept, planner.hand.finger_slice(i)])
+        assert sure.all()
+        f = planner.hand.fingers[i]
+        for r in res:   # the closing's sweep stopped the finger by a touch before its limits
+            assert np.any(r.q[planner.hand.finger_slice(i)] < f.upper - 1e-12)
+
+
+def _brute_force_picks(planner, seed: int, n: int):
+    """Replays propose()'s draws and checks every try: the index of each point's first admissible try."""
+    rng = np.random.default_rng(seed)
+    weights = None
+    if planner.nc.edge_weighting == "adaptive":
+        from planning.nc_planner import EdgeStats
+        weights = planner.edges.lengths * EdgeStats(len(planner.edges), planner.nc.prior_points).rates()
+    p_OE, e_idx = planner.edges.sample(rng, n, weights=weights)
+    K = planner.nc.placement_tries
+    X_OH, q1 = planner._placements(rng, np.repeat(p_OE, K, axis=0), np.repeat(e_idx, K))
+    q_open = np.repeat(planner._q_open, n * K, axis=0)
+    q_open[:, planner.hand.finger_slice(0)] = q1
+    ok = planner.admissible(X_OH, q_open).reshape(n, K)
+    pick = np.where(ok.any(axis=1), np.argmax(ok, axis=1), -1)
+    return pick, X_OH.reshape(n, K, 4, 4)
+
+
+@pytest.mark.parametrize("name", ["bottle", "doralogo"])
+def test_nc_proposes_each_points_first_admissible_try(name):
+    """The lazy, round-by-round checks pick what checking all tries would: the first admissible
+    try of each edge point (draw order), and no candidate where none is admissible."""
+    planner = make_planner("nc", resolve_object(name))
+    pick, X_all = _brute_force_picks(planner, seed=11, n=48)
+    batch = planner.propose(np.random.default_rng(11), 48)
+    np.testing.assert_array_equal(batch.no_placement, pick < 0)
+    for b in np.flatnonzero(pick >= 0):
+        np.testing.assert_array_equal(batch.X_OH[b], X_all[b, pick[b]])
+        assert batch.fixed[b] is not None and batch.fixed[b].finger == 0
+    assert all(batch.fixed[b] is None for b in np.flatnonzero(pick < 0))
+
+
+def test_edge_stats_rates():
+    """(s_e + a r) / (t_e + a) with r = (S + 1) / (T + 2): analytic values, never 0."""
+    from planning.nc_planner import EdgeStats
+
+    st = EdgeStats(3, prior_points=2.0)
+    np.testing.assert_allclose(st.rates(), [0.5, 0.5, 0.5])
+    st.record(np.array([0, 0, 0, 1]), np.array([True, True, False, False]))
+    r = (2 + 1) / (4 + 2)
+    np.testing.assert_allclose(st.rates(), [(2 + 2 * r) / (3 + 2), (0 + 2 * r) / (1 + 2), r])
+    assert np.all(st.rates() > 0)
+
+
+def test_length_weighting_is_the_papers_uniform_rule(bottle):
+    """edge_weighting='length' draws exactly what uniform-by-length sampling draws."""
+    from planning.nc_planner import NCPlanner, NCParams
+
+    planner = NCPlanner(bottle.mesh, com=bottle.com, nc=NCParams(edge_weighting="length"))
+    a = planner.edges.sample(np.random.default_rng(4), 32)
+    b = planner.edges.sample(np.random.default_rng(4), 32, weights=planner.edges.lengths)
+    np.testing.assert_array_equal(a[0], b[0])
+    np.testing.assert_array_equal(a[1], b[1])
+    with pytest.raises(ValueError, match="weights"):
+        planner.edges.sample(np.random.default_rng(4), 3, weights=np.zeros(len(planner.edges)))
+
+
+def test_adaptive_weighting_draws_fewer_points_without_a_placement():
+    """On the doralogo (only a few of its concave edges admit the hand) learning the edges' rates
+    wastes fewer edge points than the paper's uniform rule, for the same number of grasps."""
+    from planning.nc_planner import NCPlanner, NCParams
+
+    obj = resolve_object("doralogo")
+    runs = {w: NCPlanner(obj.mesh, com=obj.com, nc=NCParams(edge_weighting=w)).plan(30, 0, evaluate_quality=False)
+            for w in ("length", "adaptive")}
+    for r in runs.values():
+        assert len(r.grasps) == 30
+    frac = {w: r.n_no_placement / r.n_candidates for w, r in runs.items()}
+    assert frac["adaptive"] < frac["length"]
 
 
 def test_nc_params_validation():
