@@ -35,11 +35,11 @@ def run(args: argparse.Namespace) -> int:
     check_object_names(args.objects)
     print(f"load average at start: {os.getloadavg()[0]:.2f} (cores: {os.cpu_count()})")
     print(f"{'object':9s} {'NC gen':>8s} {'rand gen':>8s} {'ratio':>6s} | {'NC tot':>8s} {'rand tot':>8s} "
-          f"{'ratio':>6s} | NC grasps/s (gen)  random grasps/s (gen) | cand/grasp NC  random")
+          f"{'ratio':>6s} | NC grasps/s (gen)  random grasps/s (gen) | cand/grasp NC  random | ceiling")
     for name in args.objects:
         obj = resolve_object(name)
         planners = {p: make_planner(p, obj) for p in ("nc", "random")}
-        t = {p: {"gen": [], "tot": [], "cand": []} for p in planners}
+        t = {p: {"gen": [], "tot": [], "cand": [], "close": []} for p in planners}
         for r in range(args.repeats):
             for p, s in planners.items():
                 res = s.plan(args.grasps, args.seed + r, evaluate_quality=not args.no_evaluate)
@@ -48,12 +48,14 @@ def run(args: argparse.Namespace) -> int:
                 t[p]["gen"].append(res.time_generate_s)
                 t[p]["tot"].append(res.time_s)
                 t[p]["cand"].append(res.n_candidates / len(res.grasps))
+                t[p]["close"].append(res.time_generate_s - res.time_propose_s)
         m = {p: {k: float(np.median(v)) for k, v in d.items()} for p, d in t.items()}
         print(f"{name:9s} {m['nc']['gen']:8.3f} {m['random']['gen']:8.3f} {m['random']['gen'] / m['nc']['gen']:6.2f} | "
               f"{m['nc']['tot']:8.3f} {m['random']['tot']:8.3f} {m['random']['tot'] / m['nc']['tot']:6.2f} | "
               f"{args.grasps / m['nc']['gen']:8.1f} {args.grasps / m['random']['gen']:18.1f} | "
-              f"{m['nc']['cand']:13.1f} {m['random']['cand']:7.1f}")
+              f"{m['nc']['cand']:13.1f} {m['random']['cand']:7.1f} | {m['random']['gen'] / m['nc']['close']:7.2f}")
     print(f"load average at end: {os.getloadavg()[0]:.2f}; times are medians over {args.repeats} interleaved repeats "
           f"of N = {args.grasps} grasps (s); ratio = random / NC; "
-          f"cand/grasp = candidates proposed per valid grasp (median)")
+          f"cand/grasp = candidates proposed per valid grasp (median); ceiling = random gen / NC's generation "
+          f"without its proposal step (the generation ratio a free proposal step would give)")
     return 0

@@ -59,7 +59,8 @@ def measure(objects, n_grasps: int, repeats: int, seed: int) -> dict:
                 res = sampler.plan(n_grasps, seed + r)
                 runs.append({"seed": seed + r, "status": res.status.value, "n_grasps": len(res.grasps),
                              "n_candidates": res.n_candidates, "time_s": res.time_s,
-                             "time_generate_s": res.time_generate_s, "time_evaluate_s": res.time_evaluate_s,
+                             "time_generate_s": res.time_generate_s, "time_propose_s": res.time_propose_s,
+                             "time_evaluate_s": res.time_evaluate_s,
                              "message": res.message})
                 if res.status is PlanStatus.NO_CONCAVE_REGION:
                     break
@@ -102,6 +103,17 @@ def markdown(data: dict, n_grasps: int, repeats: int, seed: int) -> str:
         for name, row in data.items()),
         "One-off set-up per mesh (s, signed-distance grid + concave edges; cached per process): " + "; ".join(
         f"{name} {row['nc']['setup_s']:.2f}" for name, row in data.items())]
+    bounds = []
+    for name, row in data.items():
+        nc, rd = _complete(row["nc"]["runs"]), _complete(row["random"]["runs"])
+        if nc and rd:
+            closing = np.mean([r["time_generate_s"] - r["time_propose_s"] for r in nc])
+            bounds.append(f"{name} NC closing {closing:.3f} s → random/NC (generation) ≤ "
+                          f"{np.mean([r['time_generate_s'] for r in rd]) / closing:.2f}×")
+    if bounds:
+        lines += ["", "Ceiling of the generation ratio: NC's generation minus its proposal step (closing fingers "
+                  "2 and 3 + contacts, the part no proposal rule can remove) against random's whole generation: "
+                  + "; ".join(bounds)]
     notes = [row["nc"]["runs"][0]["message"] for row in data.values()
              if row["nc"]["runs"] and row["nc"]["runs"][0]["status"] == "no_concave_region"]
     if notes:
@@ -122,12 +134,13 @@ def run(args: argparse.Namespace) -> int:
     with open(out / "table1.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["object", "planner", "seed", "status", "n_grasps", "n_candidates", "time_s",
-                    "time_generate_s", "time_evaluate_s"])
+                    "time_generate_s", "time_propose_s", "time_evaluate_s"])
         for name, row in data.items():
             for planner, d in row.items():
                 for r in d["runs"]:
                     w.writerow([name, planner, r["seed"], r["status"], r["n_grasps"], r["n_candidates"],
-                                f"{r['time_s']:.4f}", f"{r['time_generate_s']:.4f}", f"{r['time_evaluate_s']:.4f}"])
+                                f"{r['time_s']:.4f}", f"{r['time_generate_s']:.4f}", f"{r['time_propose_s']:.4f}",
+                                f"{r['time_evaluate_s']:.4f}"])
     print(md)
     print(f"wrote {out / 'table1.md'}, {out / 'table1.csv'}, {out / 'table1.json'}")
     return 0

@@ -316,6 +316,7 @@ class GraspDatabase:
                    "n_not_three_fingers": result.n_not_three_fingers,
                    "n_no_placement": result.n_no_placement,
                    "n_kappa_failed": result.n_kappa_failed, "time_s": result.time_s,
-                   "time_generate_s": result.time_generate_s, "time_evaluate_s": result.time_evaluate_s,
+                   "time_generate_s": result.time_generate_s, "time_propose_s": result.time_propose_s,
+                   "time_evaluate_s": result.time_evaluate_s,
                    "message": result.message})
         return cls(header=header, grasps=tuple(grasps))

@@ -146,6 +146,7 @@ class PlanResult:
     n_kappa_failed: int = 0          #: valid closings dropped because mesh_kappa raised
     time_s: float = 0.0
     time_generate_s: float = 0.0     #: proposing + closing + contact extraction
+    time_propose_s: float = 0.0      #: the part of time_generate_s spent in propose()
     time_evaluate_s: float = 0.0     #: κ + standard and NC metrics
     message: str = ""
 
@@ -311,7 +312,9 @@ class GraspSampler(abc.ABC):
             else:
                 rate = max(n_valid / result.n_candidates, 1.0 / p.batch_size)
                 n_b = int(np.clip(np.ceil(1.3 * (n_grasps - len(result.grasps)) / rate), 8, p.batch_size))
+            tp = time.perf_counter()
             batch = self.propose(rng, n_b)
+            result.time_propose_s += time.perf_counter() - tp
             n_b = len(batch.X_OH)
             penetrating = np.zeros(n_b, dtype=bool) if batch.rejected is None else np.asarray(batch.rejected)
             unplaced = np.zeros(n_b, dtype=bool) if batch.no_placement is None else np.asarray(batch.no_placement)
