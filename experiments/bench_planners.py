@@ -36,10 +36,11 @@ def run(args: argparse.Namespace) -> int:
     print(f"load average at start: {os.getloadavg()[0]:.2f} (cores: {os.cpu_count()})")
     print(f"{'object':9s} {'NC gen':>8s} {'rand gen':>8s} {'ratio':>6s} | {'NC tot':>8s} {'rand tot':>8s} "
           f"{'ratio':>6s} | NC grasps/s (gen)  random grasps/s (gen) | cand/grasp NC  random | ceiling")
+    evaluation = []
     for name in args.objects:
         obj = resolve_object(name)
         planners = {p: make_planner(p, obj) for p in ("nc", "random")}
-        t = {p: {"gen": [], "tot": [], "cand": [], "close": []} for p in planners}
+        t = {p: {"gen": [], "tot": [], "cand": [], "close": [], "kappa": [], "metrics": []} for p in planners}
         for r in range(args.repeats):
             for p, s in planners.items():
                 res = s.plan(args.grasps, args.seed + r, evaluate_quality=not args.no_evaluate)
@@ -49,13 +50,20 @@ def run(args: argparse.Namespace) -> int:
                 t[p]["tot"].append(res.time_s)
                 t[p]["cand"].append(res.n_candidates / len(res.grasps))
                 t[p]["close"].append(res.time_generate_s - res.time_propose_s)
+                t[p]["kappa"].append(res.time_kappa_s / len(res.grasps))
+                t[p]["metrics"].append((res.time_evaluate_s - res.time_kappa_s) / len(res.grasps))
         m = {p: {k: float(np.median(v)) for k, v in d.items()} for p, d in t.items()}
         print(f"{name:9s} {m['nc']['gen']:8.3f} {m['random']['gen']:8.3f} {m['random']['gen'] / m['nc']['gen']:6.2f} | "
               f"{m['nc']['tot']:8.3f} {m['random']['tot']:8.3f} {m['random']['tot'] / m['nc']['tot']:6.2f} | "
               f"{args.grasps / m['nc']['gen']:8.1f} {args.grasps / m['random']['gen']:18.1f} | "
               f"{m['nc']['cand']:13.1f} {m['random']['cand']:7.1f} | {m['random']['gen'] / m['nc']['close']:7.2f}")
+        if not args.no_evaluate:
+            evaluation.append(f"{name}: NC κ {1e3 * m['nc']['kappa']:.2f} + metrics {1e3 * m['nc']['metrics']:.2f} ms, "
+                              f"random κ {1e3 * m['random']['kappa']:.2f} + metrics {1e3 * m['random']['metrics']:.2f} ms")
     print(f"load average at end: {os.getloadavg()[0]:.2f}; times are medians over {args.repeats} interleaved repeats "
           f"of N = {args.grasps} grasps (s); ratio = random / NC; "
           f"cand/grasp = candidates proposed per valid grasp (median); ceiling = random gen / NC's generation "
           f"without its proposal step (the generation ratio a free proposal step would give)")
+    if evaluation:
+        print("evaluation per valid grasp (medians): " + "; ".join(evaluation))
     return 0

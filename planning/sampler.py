@@ -148,6 +148,7 @@ class PlanResult:
     time_generate_s: float = 0.0     #: proposing + closing + contact extraction
     time_propose_s: float = 0.0      #: the part of time_generate_s spent in propose()
     time_evaluate_s: float = 0.0     #: κ + standard and NC metrics
+    time_kappa_s: float = 0.0        #: the part of time_evaluate_s spent computing κ
     message: str = ""
 
     @property
@@ -352,7 +353,9 @@ class GraspSampler(abc.ABC):
                 chunk = valid[i:i + n_grasps - len(result.grasps)]
                 i += len(chunk)
                 if evaluate_quality:
+                    tk = time.perf_counter()
                     kappas, ok = self.contact_kappa([contacts for _, _, contacts in chunk])
+                    result.time_kappa_s += time.perf_counter() - tk
                 for g, (b, r, contacts) in enumerate(chunk):
                     if evaluate_quality:
                         try:
