@@ -5,10 +5,16 @@ whose outcomes must equal the committed golden file
 ``tests/golden/regression_trials.json``.
 
 The grasp databases are pinned: ``tests/golden/regression_dbs/{object}-{planner}.json``
-(built by ``planning.grasp_cache.get_or_build`` when the golden file was
-generated, never edited), passed with ``--grasp-db-dir``.  So the test checks
-the station and the engine, needs no database build (CI time), and does not
-depend on a user's cache; the planners have their own tests.
+(built by ``planning.grasp_cache.get_or_build`` with the default scenario's
+``selection.database_grasps`` when the golden file was generated, never
+edited), passed with ``--grasp-db-dir``.  So the test checks the station and
+the engine, needs no database build (CI time), and does not depend on a
+user's cache; the planners have their own tests.
+
+Master seed 0 and the same databases as ``ncgrasp table2``: these trials are
+the README's Table II trials 0 and 1 of every cell (they cover all four
+outcome classes), so a change that would alter the published table's first
+trials fails here.
 
 A change that alters an outcome fails this test.  If the change is
 intended, regenerate the golden file from a real run and commit it with the
@@ -31,8 +37,8 @@ GOLDEN = Path(__file__).resolve().parent / "golden" / "regression_trials.json"
 DB_DIR = GOLDEN.parent / "regression_dbs"
 OBJECTS = ("duck", "bottle", "doralogo")
 PLANNERS = ("nc", "random")
-MASTER_SEED = 2024
-TRIALS_PER_CELL = 1
+MASTER_SEED = 0
+TRIALS_PER_CELL = 2
 
 
 def _station_available() -> str | None:
@@ -85,10 +91,13 @@ def _update_golden() -> int:
 
     from planning.grasp_cache import get_or_build
 
+    from station.scenario import load_scenario
+
+    n_grasps = load_scenario().selection.database_grasps   # what `ncgrasp table2` uses
     with tempfile.TemporaryDirectory() as cache:  # fresh build, not a user's stale cache
         for obj in OBJECTS:
             for planner in PLANNERS:
-                get_or_build(obj, planner, cache_dir=cache).save(DB_DIR / f"{obj}-{planner}.json")
+                get_or_build(obj, planner, cache_dir=cache, n_grasps=n_grasps).save(DB_DIR / f"{obj}-{planner}.json")
     with tempfile.TemporaryDirectory() as tmp:
         rows = run_mini_campaign(Path(tmp))
     root = Path(__file__).resolve().parents[1]
