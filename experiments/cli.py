@@ -32,6 +32,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "table1": ("experiments.table1", "reproduce Table I (planning time per planner and object)"),
     "fig10": ("experiments.fig10", "reproduce Fig. 10 (quality distributions of both planners)"),
     "bench-planners": ("experiments.bench_planners", "benchmark NC vs random planner speed side by side"),
+    "edge-choice": ("experiments.edge_choice", "compare the NC planner's edge-choice rules (length vs adaptive)"),
     "bench-kappa": ("experiments.bench_kappa", "benchmark mesh_kappa's fast path against its reference path"),
     "trial": ("experiments.trial_cli", "run one bin-picking trial in the Drake station"),
     "bench-trial": ("experiments.bench_trial", "benchmark full trials: wall time and real-time factor per plant config"),

@@ -86,3 +86,26 @@ def test_table1_and_fig10_tiny(tmp_path, capsys):
     f10 = json.loads((tmp_path / "fig10.json").read_text())
     assert len(f10["data"]["cylinder"]["random"]["grasps"]) == 2
     assert (tmp_path / "fig10.png").stat().st_size > 10_000
+
+
+def test_edge_of_points_finds_the_edge_a_point_lies_on():
+    from types import SimpleNamespace
+
+    from experiments.edge_choice import edge_of_points
+
+    edges = SimpleNamespace(points=np.array([[[0, 0, 0], [1, 0, 0]], [[0, 1, 0], [0, 1, 1]], [[2, 2, 2], [3, 2, 2]]], float))
+    pts = np.array([[0.3, 0.0, 0.0], [0.0, 1.0, 0.7], [2.5, 2.0, 2.0], [1.2, 0.1, 0.0]])
+    np.testing.assert_array_equal(edge_of_points(edges, pts), [0, 1, 2, 0])
+
+
+def test_edge_choice_tiny(capsys):
+    """Both rules run on the doralogo; every printed rate lies in [0, 1]; convex objects say n/a."""
+    assert main(["edge-choice", "--objects", "doralogo", "cylinder", "--grasps", "4", "--seeds", "1",
+                 "--edge-rates", "1"]) == 0
+    out = capsys.readouterr().out
+    rows = [line.split() for line in out.splitlines() if line.startswith("doralogo ") and "admissible" not in line]
+    assert [r[1] for r in rows] == ["length", "adaptive"]
+    for r in rows:
+        assert float(r[2]) >= 1.0 and 0.0 <= float(r[3]) <= 1.0 and int(r[4]) >= 1
+    assert "admissible share of tries per edge" in out
+    assert "cylinder  length    n/a: nc: the mesh has no concave edges" in out

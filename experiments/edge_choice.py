@@ -1,0 +1,98 @@
+"""``ncgrasp edge-choice``: the NC planner's two edge-choice rules side by side.
+
+For each object, the NC planner runs with ``edge_weighting="length"`` (the
+paper's rule: a random point on a concave edge, uniform by length) and with
+``"adaptive"`` (length × the edge's learnt rate of admissible placements),
+generation only, same seeds.  Printed per rule: edge points drawn per valid
+grasp, the share of them without an admissible finger-1 placement, how many
+distinct edges the grasps' finger 1 touches, and the generation time.  With
+``--edge-rates`` it also measures, per concave edge, the share of finger-1
+placement tries that are admissible (points uniform along that edge): the
+reason the rules differ where they do.
+
+    ncgrasp edge-choice [--objects duck bottle doralogo] [--grasps 100] [--seeds 3] [--edge-rates 25]
+"""
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from experiments.errors import UsageError, check_object_names
+
+RULES = ("length", "adaptive")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--objects", nargs="+", default=["duck", "bottle", "doralogo"])
+    parser.add_argument("--grasps", type=int, default=100, help="valid grasps per run (default 100)")
+    parser.add_argument("--seeds", type=int, default=3, help="runs per rule, seeds 0..S-1 (default 3)")
+    parser.add_argument("--edge-rates", type=int, default=0, metavar="P",
+                        help="also measure each edge's admissible-try share from P points per edge (0 = skip)")
+
+
+def edge_of_points(edges, points: np.ndarray) -> np.ndarray:
+    """Index of the concave edge nearest to each point: (n, 3) -> (n,) int."""
+    a, b = edges.points[:, 0], edges.points[:, 1]
+    ab = b - a
+    t = np.clip(np.einsum("nej,ej->ne", points[:, None, :] - a[None], ab) / np.einsum("ej,ej->e", ab, ab), 0.0, 1.0)
+    near = a[None] + t[..., None] * ab[None]
+    return np.argmin(np.linalg.norm(near - points[:, None, :], axis=2), axis=1)
+
+
+def edge_rates(planner, points_per_edge: int, seed: int = 0) -> np.ndarray:
+    """Share of admissible finger-1 placement tries per edge, (E,) float.
+
+    Points uniform along each edge, ``placement_tries`` tries each, drawn like
+    :meth:`NCPlanner.propose` draws them.
+    """
+    rng = np.random.default_rng(seed)
+    E, K = len(planner.edges), int(planner.nc.placement_tries)
+    e_idx = np.repeat(np.arange(E), points_per_edge)
+    t = rng.random(len(e_idx))
+    p = planner.edges.points[e_idx, 0] + t[:, None] * (planner.edges.points[e_idx, 1] - planner.edges.points[e_idx, 0])
+    X_OH, q1 = planner._placements(rng, np.repeat(p, K, axis=0), np.repeat(e_idx, K))
+    q_open = np.repeat(planner._q_open, len(X_OH), axis=0)
+    q_open[:, planner.hand.finger_slice(0)] = q1
+    ok = planner.admissible(X_OH, q_open)
+    return ok.reshape(E, points_per_edge * K).mean(axis=1)
+
+
+def run(args: argparse.Namespace) -> int:
+    from planning.grasp_cache import resolve_object
+    from planning.nc_planner import NCParams, NCPlanner
+
+    if args.grasps < 1 or args.seeds < 1 or args.edge_rates < 0:
+        raise UsageError("--grasps and --seeds must be >= 1, --edge-rates >= 0")
+    check_object_names(args.objects)
+    print(f"{'object':9s} {'rule':9s} {'points/grasp':>12s} {'no placement':>12s} {'edges used':>14s} {'gen s':>7s}")
+    for name in args.objects:
+        obj = resolve_object(name)
+        for rule in RULES:
+            planner = NCPlanner(obj.mesh, com=obj.com, nc=NCParams(edge_weighting=rule))
+            if planner.applicable() is not None:
+                print(f"{name:9s} {rule:9s} n/a: {planner.applicable()}")
+                break
+            cand = unplaced = 0
+            used, times = set(), []
+            for seed in range(args.seeds):
+                res = planner.plan(args.grasps, seed, evaluate_quality=False)
+                if len(res.grasps) < args.grasps:
+                    raise UsageError(f"{name}/{rule}: {res.message}")
+                cand += res.n_candidates
+                unplaced += res.n_no_placement
+                times.append(res.time_generate_s)
+                used.update(edge_of_points(planner.edges, np.array([g.contacts[0].p_OC for g in res.grasps])).tolist())
+            print(f"{name:9s} {rule:9s} {cand / (args.seeds * args.grasps):12.2f} {unplaced / cand:12.2f} "
+                  f"{len(used):6d} of {len(planner.edges):<5d} {np.median(times):7.3f}")
+        if args.edge_rates and planner.applicable() is None:
+            r = edge_rates(planner, args.edge_rates)
+            order = np.argsort(-r)
+            top = ", ".join(f"{r[i]:.3f}" for i in order[:5])
+            print(f"{name:9s} admissible share of tries per edge ({args.edge_rates} points x "
+                  f"{planner.nc.placement_tries} tries each): highest {top}; median {np.median(r):.3f}; "
+                  f"edges above 5 %: {int(np.sum(r > 0.05))} of {len(r)}")
+    print(f"points/grasp = edge points drawn per valid grasp, no placement = share of those points without an "
+          f"admissible finger-1 placement, edges used = distinct edges touched by finger 1 over {args.seeds} seeds x "
+          f"{args.grasps} grasps, gen s = median generation time")
+    return 0
