@@ -77,6 +77,9 @@ class TrialResult:
     slip: Optional[dict] = None
     time_of_loss: Optional[float] = None
     tactile: Optional[dict] = None
+    #: how far the object moved between perception and the start of closing (the approach
+    #: pushing it): {"distance": m, "angle_deg": deg}, object frame origin, in W; None without a plan
+    approach_shift: Optional[dict] = None
     drawn: dict = field(default_factory=dict)
     phases: dict = field(default_factory=dict)
     final_object_position: Optional[list] = None
@@ -513,6 +516,12 @@ def _run(rig: TrialRig, scenario: Scenario, seed: int, result: TrialResult, data
             tac_t.append(tg)
 
     t3 = time.perf_counter()
+    _advance(rig, scenario, t_close)
+    X_WO_close = plant.EvalBodyPoseInWorld(pc, rig.obj_body)
+    R_rel = X_WO_true.rotation().inverse().multiply(X_WO_close.rotation()).matrix()
+    result.approach_shift = {
+        "distance": float(np.linalg.norm(X_WO_close.translation() - X_WO_true.translation())),
+        "angle_deg": float(np.degrees(np.arccos(np.clip((np.trace(R_rel) - 1.0) / 2.0, -1.0, 1.0))))}
     _advance(rig, scenario, t_closed)
     monitor(rig.context.get_time())
     _advance(rig, scenario, t_open, monitor)

@@ -108,3 +108,20 @@ def test_metric_vs_outcome_perfect_ranking_and_one_class_na():
     assert r["random"]["nc_fc"]["status"] == "n/a" and "one class" in r["random"]["nc_fc"]["reason"]
     md = metric_vs_outcome_markdown(r, len(rows))
     assert "n/a (only one class" in md
+
+
+def test_grip_summary_approach_shift():
+    """Median shift over trials with a plan; > 5 mm counted with how many of those delivered."""
+    def row(i, outcome, shift):
+        return {"trial_id": f"duck/nc/{i:04d}", "object_name": "duck", "planner": "nc", "index": i,
+                "outcome": outcome, "engine_error": None, "grasp_metrics": None,
+                "result": {"time_of_loss": None, "phases": {}, "slip": None, "tactile": None,
+                           "approach_shift": None if shift is None else {"distance": shift, "angle_deg": 0.0}}}
+
+    rows = [row(0, "success", 0.001), row(1, "fail_sliding", 0.020), row(2, "success_sliding", 0.008),
+            row(3, "success", 0.003), row(4, "fail_motion_planning", None)]
+    s = summarize(rows, ["duck"], ["nc"], {})
+    g = s["grip"]["duck/nc"]
+    assert g["shift_trials"] == 4 and g["shift_median_m"] == pytest.approx(0.0055)
+    assert (g["shifted"], g["shifted_delivered"], g["unshifted_delivered"]) == (2, 1, 2)
+    assert "median 5.5 mm; > 5 mm in 2 of 4 (delivered 1 of 2; rest 2 of 2)" in table2_markdown(s)

@@ -34,6 +34,8 @@ def test_box_top_grasp_is_success(box_result):
     assert d["slip"]["max_distance"] <= 0.015 and d["time_of_loss"] is None
     assert d["tactile"]["flanges_in_contact_at_closed"] >= 2
     assert 0.0 < d["sim_time"] < 20.0
+    # a box resting on the bin floor, grasped from the top: the approach barely moves it
+    assert 0.0 <= d["approach_shift"]["distance"] < 0.005 and 0.0 <= d["approach_shift"]["angle_deg"] < 5.0
 
 
 @pytest.mark.slow

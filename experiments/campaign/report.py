@@ -128,10 +128,14 @@ def _grip(rows: Sequence[Mapping[str, Any]], obj: str, planner: str) -> dict[str
     lost: dict[str, int] = {}
     slips = []
     finger_forces: list[list[float]] = []
+    shifts: list[tuple[float, bool]] = []   # (approach shift m, delivered)
     for r in rows:
         res = r.get("result")
         if r["object_name"] != obj or r["planner"] != planner or not isinstance(res, Mapping):
             continue
+        shift = res.get("approach_shift")
+        if isinstance(shift, Mapping) and shift.get("distance") is not None:
+            shifts.append((float(shift["distance"]), r["outcome"] in ("success", "success_sliding")))
         forces = _finger_forces(res.get("tactile"))
         if forces is not None:
             finger_forces.append(forces)
@@ -148,7 +152,16 @@ def _grip(rows: Sequence[Mapping[str, Any]], obj: str, planner: str) -> dict[str
     return {"fail_sliding_phase": lost, "delivered": len(slips),
             "delivered_median_slip_m": statistics.median(slips) if slips else None,
             "closed_grasps": len(finger_forces), "closed_all_fingers_loaded": loaded,
-            "closed_median_finger_normal_N": finger_medians}
+            "closed_median_finger_normal_N": finger_medians,
+            "shift_trials": len(shifts),
+            "shift_median_m": statistics.median(d for d, _ in shifts) if shifts else None,
+            "shifted": sum(1 for d, _ in shifts if d > SHIFTED_M),
+            "shifted_delivered": sum(1 for d, ok in shifts if d > SHIFTED_M and ok),
+            "unshifted_delivered": sum(1 for d, ok in shifts if d <= SHIFTED_M and ok)}
+
+
+#: m, an object counts as moved before closing (approach shift) beyond this
+SHIFTED_M = 0.005
 
 
 #: N, a finger counts as loaded after closing when its flanges' normal forces sum above this
@@ -280,16 +293,26 @@ def table2_markdown(summary: Mapping[str, Any]) -> str:
                 "trials that closed the hand, how many had every finger loaded "
                 f"(> {LOADED_FINGER_N} N normal force) at the end of closing and the median normal force "
                 "per finger (finger 1 opposes fingers 2 and 3; the tactile sensors count every contact "
-                "on a flange, the object's and the bin floor's).", "",
+                "on a flange, the object's and the bin floor's); *moved before closing*: how far the "
+                "object's origin moved between perception and the start of closing (drift after "
+                "settling, and pushes by the approaching hand), the median over trials with a plan, and "
+                f"how many trials moved it more than {1000 * SHIFTED_M:.0f} mm with how many of those "
+                "delivered versus the rest.", "",
                 "| Cell | lost during | delivered | median slip of delivered | all fingers loaded | "
-                "median finger forces (N) |", "|---|---|---|---|---|---|"]
+                "median finger forces (N) | moved before closing |", "|---|---|---|---|---|---|---|"]
         for key, g in grip.items():
             lost = ", ".join(f"{k} {v}" for k, v in g["fail_sliding_phase"].items()) or "–"
             med = "–" if g["delivered_median_slip_m"] is None else f"{1000 * g['delivered_median_slip_m']:.1f} mm"
             fingers = ("–" if not g.get("closed_median_finger_normal_N") else
                        " / ".join(f"{x:.2f}" for x in g["closed_median_finger_normal_N"]))
             loaded = f"{g.get('closed_all_fingers_loaded', 0)} of {g.get('closed_grasps', 0)}"
-            out.append(f"| {key} | {lost} | {g['delivered']} | {med} | {loaded} | {fingers} |")
+            moved = "–"
+            if g.get("shift_trials"):
+                rest = g["shift_trials"] - g["shifted"]
+                moved = (f"median {1000 * g['shift_median_m']:.1f} mm; > {1000 * SHIFTED_M:.0f} mm in "
+                         f"{g['shifted']} of {g['shift_trials']} (delivered {g['shifted_delivered']} of "
+                         f"{g['shifted']}; rest {g['unshifted_delivered']} of {rest})")
+            out.append(f"| {key} | {lost} | {g['delivered']} | {med} | {loaded} | {fingers} | {moved} |")
     if summary["errors"]:
         out += ["", f"## Errors ({len(summary['errors'])})", ""]
         for e in summary["errors"][:50]:
