@@ -1,7 +1,10 @@
 """The NC (negative-curvature) grasp planner of the paper, Section IV.A.
 
 1. Locate the mesh's concave edges (:func:`planning.curvature.concave_edges`).
-2. Repeatedly pick a random point on a concave edge (uniform by length).
+2. Repeatedly pick a random point on a concave edge: uniform by length (the
+   paper's rule, ``edge_weighting="length"``) or, by default, by length times
+   the edge's learnt share of points that got an admissible placement
+   (:class:`EdgeStats`; no edge is ever excluded).
 3. Place finger 1 so that its distal flange touches that point, facing into
    the concavity: the touch feature is the distal edge of the flange's pad
    face (a line along the flange's width, the fingertip), its normal
@@ -21,14 +24,15 @@
    limited to keep that below half the closing's penetration tolerance.
 4. Sample finger 1's joint space: every joint vector gives, by inverse
    placement of the touch frame, one palm pose ``X_OH``.  For each edge point
-   ``placement_tries`` such placements are drawn and checked at once against
-   the signed-distance grid (finger 1 and the rest of the open hand, the
-   closing's own test and tolerance); the candidate is the first clear one
-   whose fingers 2 and 3 surely meet the object along the closing's own path
-   (a flange penetrating at one of a few sampled points of that path), else
-   the first clear one (a point with none clear counts as an open-hand
-   penetration).  Nothing of the closing, its thresholds or the metrics is
-   changed: this only chooses which pose is proposed.
+   up to ``placement_tries`` such placements are drawn; the candidate is the
+   first admissible one in draw order (:meth:`NCPlanner.admissible`: finger 1
+   and the rest of the open hand clear the object on the signed-distance
+   grid, the closing's own test and tolerance, and fingers 2 and 3 surely
+   meet the object along the closing's own path -- a flange penetrating at
+   one of a few sampled points of that path).  A point without an admissible
+   placement is not closed (``n_no_placement``).  Nothing of the closing, its
+   thresholds or the metrics is changed: this only chooses which pose is
+   proposed.
 5. Close fingers 2 and 3 (:mod:`planning.closing`), keep the poses where all
    three fingers touch, and evaluate both metrics (:class:`GraspSampler`).
 
