@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import trimesh
 
-from planning.hand import HandModel, transform_points
+from planning.hand import HandModel
 from planning.mesh_checks import mesh_sha256, validate_mesh
 from planning.mesh_geometry import SignedDistanceGrid, closest_points
 

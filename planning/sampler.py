@@ -25,7 +25,7 @@ import numpy as np
 import trimesh
 
 from planning import curvature, friction
-from planning.closing import (ClosingParams, ClosingStatus, HandContact, ObjectGeometry,
+from planning.closing import (ClosingParams, ClosingStatus, ObjectGeometry,
                               close_fingers, prepare_object)
 from planning.hand import HandModel, load_hand_model
 from planning.quality import Contact, Grasp, GraspQuality, MetricParams, evaluate

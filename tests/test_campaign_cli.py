@@ -2,7 +2,6 @@
 and exit status 2; a good run names its outputs in a one-line summary."""
 import csv
 import json
-from pathlib import Path
 
 import pytest
 

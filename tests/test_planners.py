@@ -3,7 +3,6 @@ import numpy as np
 import pytest
 import trimesh
 
-from planning.closing import ClosingParams
 from planning.grasp_cache import make_planner, resolve_object
 from planning.mesh_checks import MeshError, load_mesh, validate_mesh
 from planning.mesh_geometry import closest_points, signed_distance
