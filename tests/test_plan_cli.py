@@ -109,3 +109,18 @@ def test_edge_choice_tiny(capsys):
         assert float(r[2]) >= 1.0 and 0.0 <= float(r[3]) <= 1.0 and int(r[4]) >= 1
     assert "admissible share of tries per edge" in out
     assert "cylinder  length    n/a: nc: the mesh has no concave edges" in out
+
+
+def test_table1_reports_the_generation_ceiling(tmp_path):
+    """With both planners run, the ceiling line is there and it bounds the measured ratio."""
+    import re
+
+    assert main(["table1", "--grasps", "3", "--repeats", "1", "--objects", "doralogo", "--out", str(tmp_path)]) == 0
+    md = (tmp_path / "table1.md").read_text()
+    t1 = json.loads((tmp_path / "table1.json").read_text())
+    nc = t1["results"]["doralogo"]["nc"]["runs"][0]
+    rd = t1["results"]["doralogo"]["random"]["runs"][0]
+    assert 0.0 < nc["time_propose_s"] < nc["time_generate_s"]
+    ceiling = float(re.search(r"doralogo NC closing [0-9.]+ s → random/NC \(generation\) ≤ ([0-9.]+)×", md).group(1))
+    assert ceiling == pytest.approx(rd["time_generate_s"] / (nc["time_generate_s"] - nc["time_propose_s"]), rel=0.01)
+    assert ceiling >= rd["time_generate_s"] / nc["time_generate_s"]
