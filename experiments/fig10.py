@@ -57,6 +57,11 @@ def _values(entry, space, measure):
     return np.array([g[space][measure] for g in entry["grasps"]], dtype=float)
 
 
+#: the best grasps' summary: mean of the TOP_K highest values of each measure (what a
+#: database's top of ranking offers, rather than the whole distribution)
+TOP_K = 10
+
+
 def summary_rows(data: dict) -> list:
     rows = []
     for name, per in data.items():
@@ -69,6 +74,8 @@ def summary_rows(data: dict) -> list:
                     v = _values(entry, space, measure)
                     row[f"{space}.{measure}.mean"] = float(v.mean()) if len(v) else float("nan")
                     row[f"{space}.{measure}.median"] = float(np.median(v)) if len(v) else float("nan")
+                    row[f"{space}.{measure}.top_mean"] = (float(np.sort(v)[-TOP_K:].mean()) if len(v)
+                                                          else float("nan"))
             rows.append(row)
     return rows
 
@@ -89,6 +96,14 @@ def markdown(rows: list, n_grasps: int, seed: int) -> str:
             f"{r['standard.ferrari_canny_l1.median']:.4f} | {r['expanded.ferrari_canny_l1.mean']:.4f} | "
             f"{r['expanded.ferrari_canny_l1.median']:.4f} | {r['standard.gws_volume.mean']:.3g} | "
             f"{r['expanded.gws_volume.mean']:.3g} | {r['standard.fc_fraction']:.2f} | {r['expanded.fc_fraction']:.2f} |")
+    lines += ["", f"The best grasps: mean of the {TOP_K} highest values of each measure per object and planner "
+              "(what the top of a database offers).", "",
+              "| object | planner | ε std | ε NC | V std | V NC |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        if r["n"]:
+            lines.append(f"| {r['object']} | {r['planner']} | {r['standard.ferrari_canny_l1.top_mean']:.4f} | "
+                         f"{r['expanded.ferrari_canny_l1.top_mean']:.4f} | {r['standard.gws_volume.top_mean']:.3g} | "
+                         f"{r['expanded.gws_volume.top_mean']:.3g} |")
     return "\n".join(lines) + "\n"
 
 

@@ -85,6 +85,10 @@ def test_table1_and_fig10_tiny(tmp_path, capsys):
     assert main(["fig10", "--grasps", "2", "--objects", "cylinder", "--out", str(tmp_path)]) == 0
     f10 = json.loads((tmp_path / "fig10.json").read_text())
     assert len(f10["data"]["cylinder"]["random"]["grasps"]) == 2
+    eps = [g["expanded"]["ferrari_canny_l1"] for g in f10["data"]["cylinder"]["random"]["grasps"]]
+    row = next(r for r in f10["summary"] if r["object"] == "cylinder" and r["planner"] == "random")
+    assert row["expanded.ferrari_canny_l1.top_mean"] == pytest.approx(np.mean(eps))   # 2 grasps < TOP_K: all
+    assert "The best grasps" in (tmp_path / "fig10.md").read_text()
     assert (tmp_path / "fig10.png").stat().st_size > 10_000
 
 
