@@ -114,8 +114,12 @@ def closest_points(mesh: trimesh.Trimesh, points: np.ndarray):
     face = np.empty(n, dtype=int)
     for s in range(0, n, 256):
         p = points[s:s + 256]
-        # lower bound of the distance to each face from its bounding sphere
-        lb = np.linalg.norm(p[:, None, :] - idx.centroids[None], axis=2) - idx.face_radii[None]
+        # lower bound of the distance to each face from its bounding sphere; per coordinate,
+        # (dx² + dy²) + dz² in np.linalg.norm's own order (bitwise its result) without its
+        # (n, F, 3) temporaries
+        c = idx.centroids
+        dx, dy, dz = (p[:, k:k + 1] - c[None, :, k] for k in range(3))
+        lb = np.sqrt(dx * dx + dy * dy + dz * dz) - idx.face_radii[None]
         if k < F:
             cand = np.argpartition(lb, k, axis=1)
             nxt = np.take_along_axis(lb, cand[:, k:], axis=1).min(axis=1)  # best bound left out

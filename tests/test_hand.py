@@ -152,3 +152,24 @@ def test_required_fingers_drops_poses_missing_one(hand, sphere):
     assert free.status is ClosingStatus.OK and 1 not in free.fingers_in_contact()
     assert req.status is ClosingStatus.MISSING_FINGER and req.contacts == ()
     assert np.array_equal(free.q, req.q)
+
+
+def test_closest_points_equal_brute_force_over_all_faces():
+    """The pruned exact closest point (bounding-sphere bounds, 16 candidates, then every face whose
+    bound is below the distance found) equals the minimum over every face, near and far from the
+    duck's surface."""
+    from planning.grasp_cache import resolve_object
+    from planning.mesh_geometry import _closest_on_triangles, closest_points
+
+    mesh = resolve_object("duck").mesh
+    rng = np.random.default_rng(7)
+    P = np.vstack([mesh.sample(150, seed=3) + rng.normal(0, 0.002, (150, 3)),
+                   rng.uniform(mesh.bounds[0] - 0.02, mesh.bounds[1] + 0.02, (50, 3))])
+    cp, dist, face, _ = closest_points(mesh, P)
+    tri = np.asarray(mesh.triangles)
+    for i in range(len(P)):
+        q = np.repeat(P[i:i + 1], len(tri), axis=0)
+        d = np.linalg.norm(_closest_on_triangles(q, tri[:, 0], tri[:, 1], tri[:, 2]) - P[i], axis=1)
+        assert dist[i] == pytest.approx(d.min(), abs=1e-15)
+        assert d[face[i]] == pytest.approx(d.min(), abs=1e-15)
+    np.testing.assert_allclose(np.linalg.norm(cp - P, axis=1), dist, atol=1e-15)
