@@ -47,15 +47,11 @@ def edge_rates(planner, points_per_edge: int, seed: int = 0) -> np.ndarray:
     :meth:`NCPlanner.propose` draws them.
     """
     rng = np.random.default_rng(seed)
-    E, K = len(planner.edges), int(planner.nc.placement_tries)
+    E = len(planner.edges)
     e_idx = np.repeat(np.arange(E), points_per_edge)
-    t = rng.random(len(e_idx))
-    p = planner.edges.points[e_idx, 0] + t[:, None] * (planner.edges.points[e_idx, 1] - planner.edges.points[e_idx, 0])
-    X_OH, q1 = planner._placements(rng, np.repeat(p, K, axis=0), np.repeat(e_idx, K))
-    q_open = np.repeat(planner._q_open, len(X_OH), axis=0)
-    q_open[:, planner.hand.finger_slice(0)] = q1
-    ok = planner.admissible(X_OH, q_open)
-    return ok.reshape(E, points_per_edge * K).mean(axis=1)
+    p_OE = planner.edges.point_on(e_idx, rng.random(len(e_idx)))
+    ok = planner.admissible(*planner.placement_tries(rng, p_OE, e_idx))
+    return ok.reshape(E, -1).mean(axis=1)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -254,6 +254,11 @@ class ConcaveEdges:
         s = self.face_normals.sum(axis=1)
         return s / np.linalg.norm(s, axis=1, keepdims=True)
 
+    def point_on(self, edge_index: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """Points at fractions t (n,) in [0, 1] along edges edge_index (n,) int: (n, 3), m."""
+        a, b = self.points[edge_index, 0], self.points[edge_index, 1]
+        return a + np.asarray(t, dtype=float)[:, None] * (b - a)
+
     def sample(self, rng: np.random.Generator, size: int | None = None, weights: np.ndarray | None = None):
         """Sample points on the concave edges, uniformly by length (or by given edge weights).
 
@@ -278,8 +283,7 @@ class ConcaveEdges:
         if w.shape != (len(self),) or not np.all(np.isfinite(w)) or np.any(w < 0) or not w.sum() > 0:
             raise ValueError(f"weights must be {len(self)} finite values >= 0, not all 0")
         idx = rng.choice(len(self), size=n, p=w / w.sum())
-        t = rng.random(n)
-        pts = self.points[idx, 0] + t[:, None] * (self.points[idx, 1] - self.points[idx, 0])
+        pts = self.point_on(idx, rng.random(n))
         if size is None:
             return pts[0], int(idx[0])
         return pts, idx

@@ -308,15 +308,31 @@ class NCPlanner(GraspSampler):
             self._stats_rng, self._stats = rng, EdgeStats(len(self.edges), self.nc.prior_points)
         return self._stats
 
+    def placement_tries(self, rng: np.random.Generator, p_OE: np.ndarray, e_idx: np.ndarray) -> tuple:
+        """``placement_tries`` finger-1 placements per edge point, as :meth:`propose` draws them.
+
+        Parameters
+        ----------
+        p_OE : (n, 3) — edge points in O; e_idx : (n,) int — their edges
+
+        Returns
+        -------
+        X_OH : (n * K, 4, 4) — palm poses in O, the K tries of point i at rows i K .. i K + K - 1
+        q_open : (n * K, n_q) — the open pre-shape with finger 1's sampled joints (rad)
+        """
+        K = int(self.nc.placement_tries)
+        X_OH, q1 = self._placements(rng, np.repeat(p_OE, K, axis=0), np.repeat(e_idx, K))
+        q_open = np.repeat(self._q_open, len(X_OH), axis=0)
+        q_open[:, self.hand.finger_slice(0)] = q1
+        return X_OH, q_open
+
     def propose(self, rng: np.random.Generator, n: int) -> CandidateBatch:
         stats = self._stats_for(rng)
         weights = None if self.nc.edge_weighting == "length" else self.edges.lengths * stats.rates()
         p_OE, e_idx = self.edges.sample(rng, n, weights=weights)
         K = int(self.nc.placement_tries)
-        X_OH, q1 = self._placements(rng, np.repeat(p_OE, K, axis=0), np.repeat(e_idx, K))
-        X_OH, q1 = X_OH.reshape(n, K, 4, 4), q1.reshape(n, K, -1)
-        q_open = np.repeat(self._q_open[None], n, axis=0).repeat(K, axis=1)      # (n, K, n_q)
-        q_open[:, :, self.hand.finger_slice(0)] = q1
+        X_OH, q_open = self.placement_tries(rng, p_OE, e_idx)
+        X_OH, q_open = X_OH.reshape(n, K, 4, 4), q_open.reshape(n, K, -1)
         # each point's candidate is its first admissible try (draw order); tries are checked in
         # rounds of _ROUND per point and a point stops at its first admissible one
         pick = np.full(n, -1)

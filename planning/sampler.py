@@ -332,7 +332,7 @@ class GraspSampler(abc.ABC):
             result.n_candidates += n_b
             valid = []
             for b, r in enumerate(closed):
-                if r is None and unplaced[b] and not penetrating[b]:
+                if unplaced[b] and not penetrating[b]:   # counted in n_no_placement, not closed
                     continue
                 if r is None or r.status is ClosingStatus.OPEN_HAND_PENETRATES:
                     result.n_open_penetrating += 1

@@ -43,7 +43,7 @@ import models.objects
 from planning.trajectory import JointTrajectory, concatenate, stationary
 from station.build import FLANGES, HAND_JOINTS, MakeStation
 from station.command import CommandSource, HandStep, Timeline
-from station.outcome import DeliveryRegion, Outcome, classify, slip_summary
+from station.outcome import DeliveryRegion, Outcome, classify, rotation_angle, slip_summary
 from station.scenario import Scenario
 from station.task import PickPlanner, close_target, preshape, rank_candidates
 
@@ -521,7 +521,7 @@ def _run(rig: TrialRig, scenario: Scenario, seed: int, result: TrialResult, data
     R_rel = X_WO_true.rotation().inverse().multiply(X_WO_close.rotation()).matrix()
     result.approach_shift = {
         "distance": float(np.linalg.norm(X_WO_close.translation() - X_WO_true.translation())),
-        "angle_deg": float(np.degrees(np.arccos(np.clip((np.trace(R_rel) - 1.0) / 2.0, -1.0, 1.0))))}
+        "angle_deg": float(np.degrees(rotation_angle(R_rel)))}
     _advance(rig, scenario, t_closed)
     monitor(rig.context.get_time())
     _advance(rig, scenario, t_open, monitor)

@@ -398,8 +398,8 @@ def test_models_load_from_an_installed_package(tmp_path):
     proc = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True,
                           env={"PATH": "/usr/bin:/bin"})
     if proc.returncode != 0 and "No module named 'models'" in proc.stderr:
-        pytest.skip("ncgrasp is not installed in this interpreter (pip install .); "
-                    "the source-tree import cannot be checked from outside the tree")
+        pytest.skip(reason="ncgrasp is not installed in this interpreter (pip install .); "
+                           "the source-tree import cannot be checked from outside the tree")
     assert proc.returncode == 0, proc.stderr
     installed_root = Path(proc.stdout.splitlines()[0])
     # Every data file of the source package is present in the installed one.

@@ -207,9 +207,7 @@ def _brute_force_picks(planner, seed: int, n: int):
         weights = planner.edges.lengths * EdgeStats(len(planner.edges), planner.nc.prior_points).rates()
     p_OE, e_idx = planner.edges.sample(rng, n, weights=weights)
     K = planner.nc.placement_tries
-    X_OH, q1 = planner._placements(rng, np.repeat(p_OE, K, axis=0), np.repeat(e_idx, K))
-    q_open = np.repeat(planner._q_open, n * K, axis=0)
-    q_open[:, planner.hand.finger_slice(0)] = q1
+    X_OH, q_open = planner.placement_tries(rng, p_OE, e_idx)
     ok = planner.admissible(X_OH, q_open).reshape(n, K)
     pick = np.where(ok.any(axis=1), np.argmax(ok, axis=1), -1)
     return pick, X_OH.reshape(n, K, 4, 4)

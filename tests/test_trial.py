@@ -85,7 +85,7 @@ def _chromium():
 def test_recorded_html_shows_the_robot(tmp_path, capsys):
     exe = _chromium()
     if exe is None:
-        pytest.skip("chromium is not installed and could not be installed with apt-get")
+        pytest.skip(reason="chromium is not installed and could not be installed with apt-get")
     out = tmp_path / "trial.html"
     # a short trial (unreachable: settle only) is enough to show the whole station
     assert cli.main(["trial", "--seed", "0", "--record", str(out)] + sum(
