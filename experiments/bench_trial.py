@@ -27,14 +27,19 @@ CONFIGS = {
     "hydro_4ms": ["plant.time_step=0.004"],   # the default scenario
     "hydro_5ms": ["plant.time_step=0.005"],
     "point_4ms": ["plant.time_step=0.004", "plant.contact_model=point"],
+    # the perception modes at the default plant (select with --configs truth_noise,rgbd)
+    "truth_noise": ["perception.mode=truth_noise"],
+    "rgbd": ["perception.mode=rgbd"],
 }
+#: the configurations run without --configs
+DEFAULT_CONFIGS = ("hydro_2ms", "hydro_4ms", "hydro_5ms", "point_4ms")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--object", default="box")
     parser.add_argument("--planner", default="random", choices=["nc", "random"])
     parser.add_argument("--seeds", default="0,1,2", help="comma-separated trial seeds (default 0,1,2)")
-    parser.add_argument("--configs", default=",".join(CONFIGS),
+    parser.add_argument("--configs", default=",".join(DEFAULT_CONFIGS),
                         help=f"comma-separated subset of {', '.join(CONFIGS)}")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="scenario override applied to every configuration (repeatable)")
@@ -90,7 +95,8 @@ def run(args: argparse.Namespace) -> int:
         for seed, r in zip(seeds, results):
             full = r.outcome.value not in ("fail_motion_planning", "error")
             print(f"  {name:<10} seed {seed:<10d} {r.outcome.value:<21} {'full' if full else 'no plan':<7} "
-                  f"sim {r.sim_time:6.2f} s  wall {r.wall['total']:6.2f} s (planning {r.wall.get('planning', 0.0):5.2f} s)"
+                  f"sim {r.sim_time:6.2f} s  wall {r.wall['total']:6.2f} s (planning {r.wall.get('planning', 0.0):5.2f} s, "
+                  f"perception {sum(v for k, v in r.wall.items() if k.startswith('perception_')):4.2f} s)"
                   f"  RTF {r.sim_time / max(r.wall['total'], 1e-9):5.2f}")
             per_trial.append([name, seed, r.outcome.value, "full" if full else "no plan", f"{r.sim_time:.2f}",
                               f"{r.wall['total']:.2f}", f"{r.wall.get('planning', 0.0):.2f}",

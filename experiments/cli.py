@@ -38,6 +38,8 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "bench-kappa": ("ncgrasp.experiments.bench_kappa", "benchmark mesh_kappa's fast path against its reference path"),
     "trial": ("ncgrasp.experiments.trial_cli", "run one bin-picking trial in the Drake station"),
     "bench-trial": ("ncgrasp.experiments.bench_trial", "benchmark full trials: wall time and real-time factor per plant config"),
+    "perceive": ("ncgrasp.experiments.perceive_cli", "look at the bin with the hand camera and estimate the object's pose"),
+    "bench-perception": ("ncgrasp.experiments.bench_perception", "accuracy and speed of the hand camera's pose estimates"),
     "table2": ("ncgrasp.experiments.table2", "Monte Carlo bin-picking campaign reproducing Table II"),
     "bench-campaign": ("ncgrasp.experiments.bench_campaign", "benchmark campaign throughput with 1 and 2 workers (parallel efficiency)"),
     "diagnose-ik": ("ncgrasp.experiments.diagnose_ik", "why a trial's grasp candidates have no IK solution (per candidate)"),

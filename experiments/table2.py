@@ -48,7 +48,7 @@ from ncgrasp.experiments.errors import UsageError, check_output_dir, check_seed,
 DEFAULT_TRIAL_FN = "ncgrasp.experiments.campaign.station_adapter:run_station_trial"
 
 _SHORT = {"success": "S", "success_sliding": "s", "fail_sliding": "F",
-          "fail_motion_planning": "M", "error": "E"}
+          "fail_motion_planning": "M", "fail_perception": "P", "error": "E"}
 
 
 def known_objects() -> tuple[str, ...]:

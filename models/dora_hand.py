@@ -24,6 +24,15 @@ Frames and conventions (the contract in ``docs/interfaces.md``)
 ``finger{i}_pad{j}``, ``finger{i}_tactile{j}`` (frames on the flange)
     At the centre of the gripping face; +z = outward normal of the pad (into
     the grasp, = +x of F_ij); +x = -z of F_ij (towards the palm).
+``camera`` (frame C on the palm: the eye-in-hand RGBD camera)
+    Drake's camera convention: origin at the optical centre, +z = optical axis
+    (out of the lens), +x = image right, +y = image down. The camera sits on
+    a bracket on the palm's -y side (``camera_position``), its optical axis
+    tilted from the approach axis (+z of P) towards -y by ``camera_tilt``, so
+    that the fingers (all within |y| <= finger_spacing_y / 2 + flange_width / 2
+    of the palm) stay outside its vertical field of view; image right = -x of
+    P. :func:`camera_pose` gives the same pose in Python. The housing (a
+    D405-sized visual box behind the lens) has no collision geometry.
 
 The open (pre-shape) and closed configurations and the joint limits are given
 in Python by :func:`joint_limits`, :func:`open_configuration` and
@@ -101,6 +110,12 @@ class HandParams:
     joint_gap : float
         Clearance between consecutive flange collision boxes along the
         finger [m] (adjacent bodies are not collision-checked by Drake).
+    camera_position : tuple[float, float, float]
+        Optical centre of the eye-in-hand camera in P [m].
+    camera_tilt : float
+        Angle of the camera's optical axis from +z of P towards -y of P [rad].
+    camera_housing : tuple[float, float, float]
+        Visual housing size along x, y, z of C [m]; it lies behind the lens (z <= 0 in C).
     """
 
     n_fingers: int = 3
@@ -125,6 +140,9 @@ class HandParams:
     mu_static: float = 1.0
     mu_dynamic: float = 0.9
     joint_gap: float = 0.001
+    camera_position: tuple[float, float, float] = (0.0, -0.062, 0.022)
+    camera_tilt: float = math.radians(30.0)
+    camera_housing: tuple[float, float, float] = (0.042, 0.042, 0.023)
 
     def __post_init__(self) -> None:
         if self.n_fingers < 2:
@@ -163,6 +181,12 @@ class HandParams:
             raise ValueError("fingers 2..n do not fit on the palm along y")
         if self.n_fingers > 2 and self.finger_spacing_y < self.flange_width:
             raise ValueError("finger_spacing_y is smaller than flange_width: fingers overlap")
+        if len(self.camera_position) != 3 or not all(math.isfinite(c) for c in self.camera_position):
+            raise ValueError(f"camera_position must be 3 finite lengths, got {self.camera_position}")
+        if not 0.0 <= self.camera_tilt < math.pi / 2:
+            raise ValueError(f"camera_tilt must be in [0, pi/2), got {self.camera_tilt}")
+        if len(self.camera_housing) != 3 or any(not s > 0 for s in self.camera_housing):
+            raise ValueError(f"camera_housing must be 3 positive lengths, got {self.camera_housing}")
 
 
 def pad_dynamic_friction(path: str | os.PathLike = DEFAULT_SDF_PATH) -> float:
@@ -251,6 +275,31 @@ def finger_base_poses(params: HandParams | None = None) -> dict[str, tuple[tuple
     return poses
 
 
+def camera_pose(params: HandParams | None = None) -> tuple[tuple[float, float, float],
+                                                         tuple[tuple[float, float, float], ...]]:
+    """Pose ``X_PC`` of the camera frame C in the palm frame P.
+
+    Returns
+    -------
+    (p_PC, R_PC)
+        ``p_PC`` (3,) [m] and ``R_PC`` (3, 3) as nested tuples (rows): the
+        columns are C's axes in P, ``R_PC = Rx(-tilt) Rz(pi)`` (x_C = -x_P; the
+        optical axis z_C = (0, -sin tilt, cos tilt); y_C = z_C x x_C).
+    """
+    p = params or HandParams()
+    c, s = math.cos(p.camera_tilt), math.sin(p.camera_tilt)
+    R = ((-1.0, 0.0, 0.0),
+         (0.0, -c, -s),
+         (0.0, -s, c))
+    return tuple(float(v) for v in p.camera_position), R
+
+
+def camera_rpy(params: HandParams | None = None) -> tuple[float, float, float]:
+    """SDF roll-pitch-yaw of ``R_PC`` (R = Rz(yaw) Ry(pitch) Rx(roll)): (-tilt, 0, pi)."""
+    p = params or HandParams()
+    return (-p.camera_tilt, 0.0, math.pi)
+
+
 def _fmt(*values: float) -> str:
     return " ".join(f"{v:.15g}" if abs(v) > 1e-15 else "0" for v in values)
 
@@ -298,6 +347,19 @@ def _box_geometry(kind: str, name: str, center: tuple[float, float, float],
 HEADER_COMMAND = "python -m models.dora_hand"  # port-imports: keep
 
 
+def _camera_housing(p: HandParams) -> str:
+    """Visual box of the camera housing, behind the lens (z_C in [-depth, 0]); no collision."""
+    p_PC, R_PC = camera_pose(p)
+    half_depth = p.camera_housing[2] / 2
+    center = tuple(p_PC[i] - R_PC[i][2] * half_depth for i in range(3))
+    return f"""      <visual name="camera_housing_visual">
+        <pose>{_fmt(*center, *camera_rpy(p))}</pose>
+        <geometry><box><size>{_fmt(*p.camera_housing)}</size></box></geometry>
+        <material><diffuse>0.12 0.12 0.12 1</diffuse></material>
+      </visual>
+"""
+
+
 def sdf_text(params: HandParams | None = None) -> str:
     """The hand's SDF (SDFormat 1.9) as a string; deterministic for given params."""
     p = params or HandParams()
@@ -318,9 +380,15 @@ def sdf_text(params: HandParams | None = None) -> str:
         center = (x, y, pz + knuckle_size[2] / 2)
         out.append(_box_geometry("visual", f"{name}_knuckle_visual", center, knuckle_size, p, "0.35 0.35 0.38 1"))
         out.append(_box_geometry("collision", f"{name}_knuckle_collision", center, knuckle_size, p, ""))
+    out.append(_camera_housing(p))
     out.append("    </link>\n")
     out.append(f"""    <frame name="tcp" attached_to="palm">
       <pose relative_to="palm">{_fmt(0, 0, pz, 0, 0, 0)}</pose>
+    </frame>
+""")
+    p_PC, _ = camera_pose(p)
+    out.append(f"""    <frame name="camera" attached_to="palm">
+      <pose relative_to="palm">{_fmt(*p_PC, *camera_rpy(p))}</pose>
     </frame>
 """)
     box_len = L - 2 * p.joint_gap

@@ -27,6 +27,8 @@ outputs
     ``object_velocity``      (6)      [w; v] of the object in W
     ``plant_state``, ``contact_results``, ``body_poses``, ``query_object``
         pass-throughs of the plant / scene graph for the task and diagnostics.
+    ``camera_rgb``, ``camera_depth``, ``camera_label``, ``camera_pose``
+        the eye-in-hand RGBD camera (:mod:`ncgrasp.station.perception.camera`).
 
 Subsystems are named (``plant``, ``scene_graph``, ``hand_driver``, ``tactile``,
 ``gravity_compensation``, ...) so the task can reach them with
@@ -52,6 +54,7 @@ import ncgrasp.models.objects
 from ncgrasp.station.command import SettleDamper
 from ncgrasp.station.closing.driver import GuardedHandDriver, GuardedParams
 from ncgrasp.station.drivers import actuator_selection
+from ncgrasp.station.perception.camera import CAMERA_PORTS, add_camera
 from ncgrasp.station.scenario import Scenario
 from ncgrasp.station.sensors import TactileSensor
 
@@ -60,7 +63,7 @@ INPUT_PORTS = ("base_desired_state", "lifter_desired_state", "ur5_desired_state"
 OUTPUT_PORTS = ("joint_positions", "joint_velocities", "tactile_normal", "tactile_tangential",
                 "hand_closing_status",
                 "object_pose", "object_velocity", "plant_state", "contact_results", "body_poses",
-                "query_object")
+                "query_object") + CAMERA_PORTS
 
 ROBOT_INSTANCES = ("mobile_base", "lifter", "ur5", "dora_hand")
 UR5_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
@@ -226,6 +229,7 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None):
     # the object's settling aid and the pass-through ports
     _ApplySettleDamper(st, object_velocity)
     _ApplyPassThroughs(st)
+    _ApplyCamera(st, scenario)  # the eye-in-hand RGBD camera (last: earlier systems keep their places)
     if meshcat is not None:
         _ApplyVisualizers(st, meshcat)
     diagram = st.builder.Build()
@@ -445,6 +449,11 @@ def _ApplyPassThroughs(st: _Station) -> None:
     builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
     builder.ExportOutput(st.scene_graph.get_query_output_port(), "query_object")
+
+
+def _ApplyCamera(st: _Station, scenario: Scenario) -> None:
+    """The hand camera: VTK render engine, RgbdSensor ``camera``, ports ``camera_*``."""
+    add_camera(st.builder, st.plant, st.scene_graph, scenario.perception.camera, st.obj)
 
 
 def _ApplyVisualizers(st: _Station, meshcat: Meshcat) -> None:

@@ -10,6 +10,9 @@ The taxonomy (DESIGN.md, "Outcome taxonomy"):
   held);
 - ``fail_motion_planning``: no grasp of the database had feasible IK and
   trajectories for this object pose;
+- ``fail_perception``: the pose estimate from the hand camera could not be
+  trusted (too few points, low fitness, high residual); the paper-shaped table
+  counts it under "fail (motion planning)" and shows it apart;
 - ``error``: the simulation broke (NaN, divergence, solver failure).
 
 Sliding is measured on the object's pose in the hand frame H (``palm``),
@@ -34,6 +37,7 @@ class Outcome(str, enum.Enum):
     SUCCESS_SLIDING = "success_sliding"
     FAIL_SLIDING = "fail_sliding"
     FAIL_MOTION_PLANNING = "fail_motion_planning"
+    FAIL_PERCEPTION = "fail_perception"
     ERROR = "error"
 
     def __str__(self) -> str:  # so f"{outcome}" prints the value

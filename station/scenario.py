@@ -33,6 +33,7 @@ from typing import Any, Literal, Optional, Sequence
 import yaml
 
 import ncgrasp.models.objects
+from ncgrasp.station.perception.config import Perception  # the scenario's perception section (typed there)
 
 #: the file holding every default value
 DEFAULT_SCENARIO_PATH = Path(__file__).with_name("scenarios") / "default.yaml"
@@ -190,18 +191,6 @@ class ObjectRandomization:
             raise ScenarioError("object.friction.low must be > 0")
         if self.mass_scale.low <= 0:
             raise ScenarioError("object.mass_scale.low must be > 0")
-
-
-@dataclass(frozen=True)
-class Perception:
-    """Perceived object pose = true pose perturbed by Gaussian noise."""
-
-    position_noise_std: float
-    rotation_noise_std_deg: float
-
-    def __post_init__(self):
-        _nonneg("perception.position_noise_std", self.position_noise_std)
-        _nonneg("perception.rotation_noise_std_deg", self.rotation_noise_std_deg)
 
 
 @dataclass(frozen=True)

@@ -4,9 +4,13 @@
 
 1. draw the trial's parameters from ``seed`` (object drop pose, friction,
    mass, finger torque limit, perception noise) and reset the cached diagram's
-   context to them; the robot is parked while the object drops into the bin and
-   settles (``object.settle_time``);
-2. perceive the object's pose (truth + Gaussian noise);
+   context to them; the object drops into the bin and settles
+   (``object.settle_time``) while the robot stays parked (``truth_noise``) or
+   moves the hand camera to the look pose (``rgbd``);
+2. perceive the object's pose: ``perception.mode: rgbd`` renders the hand
+   camera's depth and estimates the pose (ncgrasp.station.perception; an
+   untrusted estimate ends the trial as ``fail_perception``); ``truth_noise``
+   takes the true pose plus Gaussian noise;
 3. take the planner's grasp database (``scenario.grasp_db`` or the user cache,
    built on first use by ``ncgrasp.planning.grasp.grasp_cache.get_or_build``), express its
    grasps in W, rank them by the scenario's single ranking rule and keep the
@@ -47,6 +51,8 @@ from ncgrasp.station.object_physics import finger_friction, object_friction, set
 from ncgrasp.station.pinned import PINNED_FACTOR, PinnedProbe
 from ncgrasp.station.command import CommandSource, HandStep, Timeline
 from ncgrasp.station.outcome import DeliveryRegion, Outcome, classify, rotation_angle, slip_summary
+from ncgrasp.station.perception.look import LookPlan, plan_look
+from ncgrasp.station.perception.step import Perceiver
 from ncgrasp.station.scenario import Scenario
 from ncgrasp.station.task import PickPlanner, rank_candidates
 
@@ -87,6 +93,8 @@ class TrialResult:
     approach_shift: Optional[dict] = None
     #: the guarded closing's squeeze (status, torques, smallest planned normal force); None for the PD closing
     closing: Optional[dict] = None
+    #: the perceive step's record (ncgrasp.station.perception.step.Perception.record; truth_noise: mode only)
+    perception: Optional[dict] = None
     drawn: dict = field(default_factory=dict)
     phases: dict = field(default_factory=dict)
     final_object_position: Optional[list] = None
@@ -126,7 +134,8 @@ def _rig_key(scenario: Scenario) -> str:
     hand = dict(d["hand"])
     hand.pop("finger_torque_limit")
     key = {"object_name": d["object_name"], "plant": d["plant"], "arm": d["arm"], "hand": hand,
-           "ik": d["ik"], "trajectory": d["trajectory"], "workcell": d["workcell"]}
+           "ik": d["ik"], "trajectory": d["trajectory"], "workcell": d["workcell"],
+           "camera": d["perception"]["camera"]}
     return json.dumps(key, sort_keys=True)
 
 
@@ -176,6 +185,8 @@ class TrialRig:
         self.flange_bodies = [plant.GetBodyByName(f, self.hand) for f in FLANGES]
         self.finger_friction = finger_friction(plant, self.scene_graph, self.flange_bodies[0])
         self.pinned = PinnedProbe(plant, self.scene_graph, self.hand)
+        self.perceiver = Perceiver(station, scenario.perception.camera, scenario.object_name)
+        self._look_plans: dict = {}
         self.meshcat = meshcat
         self.visualizer = None
         if meshcat is not None:
@@ -197,6 +208,16 @@ class TrialRig:
         if n_b != 3:
             raise RuntimeError(f"mobile base must have x, y, yaw (3 positions), has {n_b}")
         return np.array([w.base_x, w.base_y, math.radians(w.base_yaw_deg)])
+
+    def look_plan(self, scenario: Scenario) -> LookPlan:
+        """The arm's trajectory from park to the look pose of ``scenario.perception.look`` (cached)."""
+        key = json.dumps(dataclasses.asdict(scenario.perception.look), sort_keys=True)
+        if key not in self._look_plans:
+            self._look_plans[key] = plan_look(self.plant, self.planner, self.park(scenario),
+                                              self.perceiver.X_WB, self.perceiver.X_PC,
+                                              scenario.perception.look, scenario.trajectory.sample_dt,
+                                              self.obj_body)
+        return self._look_plans[key]
 
     def frame_pose(self, context, name: str) -> RigidTransform:
         return self.plant.GetFrameByName(name).CalcPoseInWorld(self.plant.GetMyContextFromRoot(context))
@@ -221,7 +242,7 @@ def get_rig(scenario: Scenario) -> TrialRig:
 def _draw(scenario: Scenario, seed: int, rig: TrialRig) -> dict:
     """All random draws of a trial, from independent child streams of ``seed``."""
     ss = np.random.SeedSequence(int(seed))
-    s_drop, s_phys, s_perc, s_ik = ss.spawn(4)
+    s_drop, s_phys, s_perc, s_ik, s_depth = ss.spawn(5)  # spawn keys 0..3 as before: same streams
     r_drop = np.random.default_rng(s_drop)
     r_phys = np.random.default_rng(s_phys)
     r_perc = np.random.default_rng(s_perc)
@@ -242,7 +263,7 @@ def _draw(scenario: Scenario, seed: int, rig: TrialRig) -> dict:
             "friction": friction, "mass_scale": mass_scale, "mass": mass_scale * rig.info.mass,
             "finger_torque_limit": torque, "perception_position_error": p_noise.tolist(),
             "perception_rotation_axis": axis.tolist(), "perception_rotation_error_deg": math.degrees(angle),
-            "_ik_seed": s_ik}
+            "_ik_seed": s_ik, "_depth_noise_seed": s_depth}
 
 
 #: (kept for callers of the old private name; the function lives in station.object_physics)
@@ -273,7 +294,11 @@ def _reset(rig: TrialRig, scenario: Scenario, drawn: dict) -> None:
     p = X_WB.multiply(np.array([drawn["drop_xy"][0], drawn["drop_xy"][1], 0.0]))
     p[2] += scenario.object.drop_height - lowest
     plant.SetFreeBodyPose(pc, rig.obj_body, RigidTransform(R, p))
-    timeline = Timeline(arm=None, arm_hold=park, base_q=rig.base_q(scenario),
+    arm, hold = None, park
+    if scenario.perception.mode == "rgbd":  # the arm moves to the look pose while the object settles
+        look = rig.look_plan(scenario)
+        arm, hold = look.trajectory.to_piecewise_polynomial(), look.q_look
+    timeline = Timeline(arm=arm, arm_hold=hold, base_q=rig.base_q(scenario),
                         hand=[HandStep(0.0, np.zeros(len(HAND_JOINTS)))],
                         torque_limit=drawn["finger_torque_limit"],
                         settle_damping=scenario.object.settle_damping,
@@ -281,7 +306,18 @@ def _reset(rig: TrialRig, scenario: Scenario, drawn: dict) -> None:
     rig.command.set_timeline(rig.command.GetMyContextFromRoot(ctx), timeline)
 
 
-def _perceive(X_WO: RigidTransform, drawn: dict) -> RigidTransform:
+def _perceive_rgbd(rig: TrialRig, scenario: Scenario, X_WO_true: RigidTransform, depth_seed,
+                   result: TrialResult) -> Optional[RigidTransform]:
+    """Capture and estimate (ncgrasp.station.perception.step); None when the estimate is not trusted."""
+    capture = rig.perceiver.capture(rig.context)
+    seen = rig.perceiver.estimate(capture, scenario.perception, np.random.default_rng(depth_seed),
+                                  X_WO_true.GetAsMatrix4())
+    result.perception = seen.record
+    result.wall.update({f"perception_{k}": v for k, v in seen.wall.items()})
+    return None if seen.X_WO is None else RigidTransform(seen.X_WO)
+
+
+def _perceive_truth_noise(X_WO: RigidTransform, drawn: dict) -> RigidTransform:
     R_noise = RotationMatrix(Rotation.from_rotvec(
         np.asarray(drawn["perception_rotation_axis"]) * math.radians(drawn["perception_rotation_error_deg"])
     ).as_matrix())
@@ -396,7 +432,9 @@ def _run(rig: TrialRig, scenario: Scenario, seed: int, result: TrialResult, data
     """The trial's steps, in order; each fills its part of ``result``."""
     drawn, ik_rng = _start(rig, scenario, seed, record, result)
     X_WO_true, w_sim = _settle(rig, scenario, result)
-    X_WO = _perceive(X_WO_true, drawn)
+    X_WO = _perceive(rig, scenario, X_WO_true, drawn, w_sim, result)
+    if X_WO is None:
+        return
     plan, X_WT = _plan_pick(rig, scenario, database, X_WO, ik_rng, result)
     delivery = _delivery_region(rig, scenario, X_WT)
     if plan is None:
@@ -416,7 +454,7 @@ def _start(rig: TrialRig, scenario: Scenario, seed: int, record: bool, result: T
     simulator (and the Meshcat recording).  -> (drawn, the IK's Generator)."""
     drawn = _draw(scenario, seed, rig)
     ik_rng = np.random.default_rng(drawn.pop("_ik_seed"))
-    result.drawn = drawn
+    result.drawn = {k: v for k, v in drawn.items() if not k.startswith("_")}
     _reset(rig, scenario, drawn)
     rig.simulator.Initialize()
     if record and rig.visualizer is not None:
@@ -426,12 +464,14 @@ def _start(rig: TrialRig, scenario: Scenario, seed: int, record: bool, result: T
 
 
 def _settle(rig: TrialRig, scenario: Scenario, result: TrialResult) -> tuple[RigidTransform, float]:
-    """Simulate at least ``settle_time``, then until the object is at rest (or
-    ``settle_max_time``).  -> (the object's true pose X_WO, wall time simulated, s)."""
+    """Simulate at least ``settle_time`` (and, in ``rgbd`` mode, until the arm is at the
+    look pose), then until the object is at rest (or ``settle_max_time``).
+    -> (the object's true pose X_WO, wall time simulated, s)."""
     plant = rig.plant
     pc = plant.GetMyContextFromRoot(rig.context)
     t0 = time.perf_counter()
-    _advance(rig, scenario, scenario.object.settle_time)
+    t_look = rig.look_plan(scenario).trajectory.end_time if scenario.perception.mode == "rgbd" else 0.0
+    _advance(rig, scenario, max(scenario.object.settle_time, t_look))
     obj_instance = plant.GetModelInstanceByName(rig.info.model_name)
     while rig.context.get_time() < scenario.object.settle_max_time - 1e-9:
         v = plant.GetVelocities(pc, obj_instance)
@@ -441,6 +481,45 @@ def _settle(rig: TrialRig, scenario: Scenario, result: TrialResult) -> tuple[Rig
     w_sim = time.perf_counter() - t0
     result.phases["settled"] = rig.context.get_time()
     return plant.EvalBodyPoseInWorld(pc, rig.obj_body), w_sim
+
+
+def _perceive(rig: TrialRig, scenario: Scenario, X_WO_true: RigidTransform, drawn: dict, w_sim: float,
+              result: TrialResult) -> Optional[RigidTransform]:
+    """The perceived object pose: the hand camera's estimate (``rgbd``; None when it is
+    not trusted, and the trial ends as ``fail_perception``) or the truth plus noise."""
+    if scenario.perception.mode != "rgbd":
+        result.perception = {"mode": "truth_noise"}
+        return _perceive_truth_noise(X_WO_true, drawn)
+    X_WO = _perceive_rgbd(rig, scenario, X_WO_true, drawn["_depth_noise_seed"], result)
+    if X_WO is None:
+        result.outcome = Outcome.FAIL_PERCEPTION
+        result.diagnostics = f"perception: {result.perception['reason']}"
+        result.sim_time = rig.context.get_time()
+        result.wall["simulate"] = w_sim
+    return X_WO
+
+
+def settle_for_perception(scenario: Scenario, seed: int, rig: TrialRig | None = None):
+    """A trial's first phase only: draws of ``seed``, drop, settle with the arm at the look pose.
+
+    For perception benchmarks (``ncgrasp perceive``, ``bench-perception``): the
+    object rests where the trial of this seed would see it.
+
+    Returns
+    -------
+    (rig, X_WO_true, depth_noise_seed)
+        The rig (its context holds the settled state), the true object pose
+        (4, 4) and the seed of the depth noise stream of this trial.
+    """
+    if scenario.perception.mode != "rgbd":
+        raise ValueError("settle_for_perception needs perception.mode = rgbd")
+    rig = rig or get_rig(scenario)
+    drawn = _draw(scenario, int(seed), rig)
+    _reset(rig, scenario, drawn)
+    rig.simulator.Initialize()
+    X_WO_true, _ = _settle(rig, scenario, TrialResult(scenario.object_name, scenario.planner, int(seed),
+                                                      Outcome.ERROR))
+    return rig, X_WO_true.GetAsMatrix4(), drawn["_depth_noise_seed"]
 
 
 def _plan_pick(rig: TrialRig, scenario: Scenario, database, X_WO: RigidTransform, ik_rng,

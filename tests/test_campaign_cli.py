@@ -73,7 +73,8 @@ def test_good_run_writes_all_outputs_and_one_summary_line(tmp_path, capsys):
     assert summary["campaign"]["complete"] and summary["campaign"]["n_rows"] == 12
     rows = list(csv.reader((out / "table2.csv").open()))
     assert [r[0] for r in rows[1:]] == ["Success", "Success (sliding)", "Fail (sliding)",
-                                        "Fail (motion planning)", "Error", "Total success", "n"]
+                                        "Fail (motion planning)", "Fail (perception)", "Error",
+                                        "Fail (motion planning incl. perception)", "Total success", "n"]
     counts = [int(r[1]) for r in rows[1:6]]  # duck/nc counts of the 5 outcomes
     assert sum(counts) == 3
     assert rows[1][5] == "7"  # the paper's duck/nc Success count sits beside ours

@@ -36,7 +36,7 @@ def _classify(slip, p_final=IN_TRAY, planned=True, diverged=False):
 def test_outcome_values_are_strings():
     assert Outcome("success") is Outcome.SUCCESS
     assert [o.value for o in Outcome] == ["success", "success_sliding", "fail_sliding",
-                                         "fail_motion_planning", "error"]
+                                         "fail_motion_planning", "fail_perception", "error"]
     assert f"{Outcome.FAIL_SLIDING}" == "fail_sliding"
 
 

@@ -9,7 +9,7 @@ from ncgrasp.experiments.campaign.report import ROW_LABELS, cell_key
 from ncgrasp.experiments.campaign.rows import OUTCOMES
 
 COLORS = {"success": "#2e7d32", "success_sliding": "#9ccc65", "fail_sliding": "#ef6c00",
-          "fail_motion_planning": "#c62828", "error": "#616161"}
+          "fail_motion_planning": "#c62828", "fail_perception": "#7b1fa2", "error": "#616161"}
 
 
 def plot_table2(summary: Mapping[str, Any], path: Path) -> None:

@@ -7,6 +7,12 @@ Conventions
 * A cell is (object, planner); its ``n`` is the number of finished trials in
   it, ``error`` trials included, so rates of the five rows sum to 1 and an
   error is never silently dropped.
+* ``fail_perception`` (no trusted pose estimate) is its own outcome; the
+  paper-shaped table counts it under "Fail (motion planning)", as the paper's
+  "unable to determine an appropriate grasp configuration" does, and shows
+  the count apart in the row below it ("of which perception"); the CSV and
+  ``summary.json`` carry both the separate outcome and the combined row
+  (``fail_motion_planning_incl_perception``).
 * *Total success* = ``success + success_sliding``.  Fisher exact tests
   compare NC against random per object on total success and on
   ``fail_sliding`` (two-sided), for our campaign and for the paper's counts.
@@ -28,8 +34,12 @@ ROW_LABELS: dict[str, str] = {
     "success_sliding": "Success (sliding)",
     "fail_sliding": "Fail (sliding)",
     "fail_motion_planning": "Fail (motion planning)",
+    "fail_perception": "… of which perception",
     "error": "Error",
 }
+
+#: the paper-shaped "Fail (motion planning)" row: motion planning and perception failures
+COMBINED_PLANNING = "fail_motion_planning_incl_perception"
 
 CONFIDENCE = 0.95
 
@@ -50,7 +60,9 @@ def _cell(counts: Mapping[str, int]) -> dict[str, Any]:
     n = sum(counts.values())
     out = {o: wilson(counts.get(o, 0), n, CONFIDENCE).to_dict() for o in OUTCOMES}
     total = counts.get("success", 0) + counts.get("success_sliding", 0)
-    return {"n": n, "outcomes": out, "total_success": wilson(total, n, CONFIDENCE).to_dict()}
+    planning = counts.get("fail_motion_planning", 0) + counts.get("fail_perception", 0)
+    return {"n": n, "outcomes": out, "total_success": wilson(total, n, CONFIDENCE).to_dict(),
+            COMBINED_PLANNING: wilson(planning, n, CONFIDENCE).to_dict()}
 
 
 def _fisher(a: Mapping[str, int], b: Mapping[str, int]) -> dict[str, Any]:
@@ -222,14 +234,19 @@ def _layout_table(summary: Mapping[str, Any], source: str) -> list[str]:
     objs, pls = summary["objects"], summary["planners"]
     head = "| Object | " + " | ".join(f"{o} {p}" for o in objs for p in pls) + " |"
     lines = [head, "|" + "---|" * (1 + len(objs) * len(pls))]
-    rows = list(OUTCOMES) if source == "campaign" else list(OUTCOMES[:-1])
+    rows = list(OUTCOMES) if source == "campaign" else [o for o in OUTCOMES if o != "error"]
     for o in rows:
         vals = []
         for obj in objs:
             for pl in pls:
                 cell = summary["cells"][cell_key(obj, pl)]
                 cell = cell if source == "campaign" else cell["paper"]
-                vals.append("–" if cell is None else _fmt_prop(cell["outcomes"][o]))
+                if cell is None or (o == "fail_perception" and source != "campaign"):
+                    vals.append("–")  # the paper does not split its planning failures
+                elif o == "fail_motion_planning":  # paper-shaped: perception failures included
+                    vals.append(_fmt_prop(cell.get(COMBINED_PLANNING, cell["outcomes"][o])))
+                else:
+                    vals.append(_fmt_prop(cell["outcomes"][o]))
         lines.append(f"| {ROW_LABELS[o]} | " + " | ".join(vals) + " |")
     tot, ns = [], []
     for obj in objs:
@@ -251,7 +268,9 @@ def table2_markdown(summary: Mapping[str, Any]) -> str:
            f"trial function `{c.get('trial_fn')}`"
            + (f", overrides {c.get('overrides')}" if c.get("overrides") else "") + ".",
            f"Cells: count (rate, Wilson {int(100 * summary['confidence'])}% interval); "
-           "rates are over all finished trials of the cell, errors included.", ""]
+           "rates are over all finished trials of the cell, errors included. "
+           "*Fail (motion planning)* includes the trials without a trusted pose estimate, "
+           "shown again in the row *… of which perception*.", ""]
     if not c.get("complete", True):
         n_all = c.get("n_trials", 0) * len(summary["objects"]) * len(summary["planners"])
         out += [f"**Partial campaign: {c.get('n_rows')} of {n_all} trials finished** "
@@ -346,14 +365,16 @@ def table2_csv(summary: Mapping[str, Any]) -> str:
     def num(x: float | None) -> str:
         return "" if x is None else f"{x:.4f}"
 
-    for o in list(OUTCOMES) + ["total_success"]:
-        line = [ROW_LABELS.get(o, "Total success")]
+    labels = {**ROW_LABELS, "fail_perception": "Fail (perception)",
+              COMBINED_PLANNING: "Fail (motion planning incl. perception)", "total_success": "Total success"}
+    for o in list(OUTCOMES) + [COMBINED_PLANNING, "total_success"]:
+        line = [labels[o]]
         for obj in objs:
             for pl in pls:
                 cell = summary["cells"][cell_key(obj, pl)]
-                p = cell["total_success"] if o == "total_success" else cell["outcomes"][o]
+                p = cell[o] if o in (COMBINED_PLANNING, "total_success") else cell["outcomes"][o]
                 paper = cell["paper"]
-                pp = None if paper is None else (paper["total_success"] if o == "total_success"
+                pp = None if paper is None else (paper[o] if o in (COMBINED_PLANNING, "total_success")
                                                   else paper["outcomes"][o])
                 line += [str(p["k"]), num(p["rate"]), num(p["ci_low"]), num(p["ci_high"]),
                          "" if pp is None or o == "error" else str(pp["k"])]

@@ -41,9 +41,10 @@ from typing import Any, Callable, Mapping
 
 from ncgrasp.experiments.campaign.specs import TrialSpec
 
-#: The outcome taxonomy (DESIGN.md), in Table II's row order plus ``error``.
+#: The outcome taxonomy (DESIGN.md), in Table II's row order plus ``fail_perception``
+#: (counted under "Fail (motion planning)" in the paper-shaped table) and ``error``.
 OUTCOMES: tuple[str, ...] = ("success", "success_sliding", "fail_sliding",
-                             "fail_motion_planning", "error")
+                             "fail_motion_planning", "fail_perception", "error")
 
 #: Metrics of the chosen grasp that the campaign relates to the outcome:
 #: Ferrari–Canny epsilon (L1 and L-infinity) and V_GWS, standard and NC

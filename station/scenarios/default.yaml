@@ -37,8 +37,37 @@ object:
   settle_damping: 20.0       # 1/s, viscous settling aid on the object during the settle phase only (0 = off)
 
 perception:
-  position_noise_std: 0.002      # m, per-axis Gaussian noise of the perceived position
-  rotation_noise_std_deg: 1.0    # deg, angle of a random-axis rotation perturbing the perceived orientation
+  mode: truth_noise              # rgbd: the hand camera looks at the bin, the pose comes from the depth image | truth_noise: true pose + the Gaussian noise below (arm stays parked)
+  position_noise_std: 0.002      # m, truth_noise only: per-axis Gaussian noise of the perceived position
+  rotation_noise_std_deg: 1.0    # deg, truth_noise only: angle of a random-axis rotation perturbing the perceived orientation
+  camera:                        # eye-in-hand RGBD camera on the palm (frame dora_hand::camera, models/dora_hand.py)
+    width: 424                   # px (a D4xx-class wrist camera's 424 x 240 depth mode)
+    height: 240                  # px
+    fov_x_deg: 87.0              # deg, horizontal field of view
+    fov_y_deg: 58.0              # deg, vertical field of view
+    depth_min: 0.10              # m, nearer surfaces give no depth
+    depth_max: 1.00              # m, farther surfaces give no depth
+  noise:                         # depth noise (station/perception/noise.py)
+    model: stereo                # stereo | none (ideal depth, for tests)
+    sigma_at_1m: 0.005           # m, Gaussian depth noise sigma(z) = this * z^2 (z in m): 0.9 mm at 0.42 m
+    grazing_start_deg: 70.0      # deg, incidence angle (ray vs surface normal) where dropouts start ...
+    grazing_full_deg: 85.0       # deg, ... rising linearly to certain dropout here
+  look:                          # look pose: camera straight above the bin, optical axis down, image right along the bin's x
+    height: 0.42                 # m, camera above the bin's inner floor (walls are 0.15 m high)
+    offset_x: 0.0                # m, look point on the bin floor, bin frame
+    offset_y: 0.0                # m
+  registration:                  # station/perception/registration.py
+    backend: small_gicp          # ICP library: small_gicp | open3d (optional, for the comparison only; docs/results/perception.md)
+    model_points: 3000           # points sampled evenly on the object mesh (fixed seed)
+    voxel_coarse: 0.005          # m, scene voxel size of the global search
+    voxel_fine: 0.002            # m, scene voxel size of the ICP refinement
+    yaw_steps: 12                # yaw hypotheses per resting orientation in the global search
+    keep_hypotheses: 3           # best coarse hypotheses refined
+    inlier_distance: 0.003       # m, a scene point this close to the posed model is an inlier
+    min_points: 60               # fewer object points after the crop: fail_perception
+    min_fitness: 0.7             # inlier fraction below this: fail_perception
+    max_rmse: 0.0025             # m, inlier RMSE above this: fail_perception
+    crop_margin: 0.004           # m, points this close to the bin floor or walls are removed
 
 hand:
   finger_torque_limit: {low: 0.3, high: 0.3}  # N m, per finger joint: the PD output is clipped at +-this

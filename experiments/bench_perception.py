@@ -1,0 +1,156 @@
+"""``ncgrasp bench-perception``: accuracy and speed of the hand camera's pose estimates.
+
+For every object and seed, the trial's own first phase runs (the seed's drop,
+the object settles while the arm moves to the look pose: the rest poses are
+the trials'), the camera renders the depth image, the scenario's noise model
+(seeded by the trial's stream) is applied, and the pose is estimated. The
+error is measured against the true pose modulo the object's symmetry
+(ncgrasp.station.perception.symmetry). With several ``--backends`` every capture is
+registered by each ICP library in turn (same noisy image), side by side.
+
+Printed per object (and backend): median and p90 position error [mm] and
+rotation error [deg] (over the trusted estimates), the share of ALL seeds
+estimated within 5 mm and 5 deg, the untrusted count (fail_perception), and
+the median time per estimate: render, noise + cloud + crop, registration,
+total.
+
+The table goes to stdout and to ``OUT/bench-perception.md`` (+ sidecar), every
+estimate's row to ``OUT/rows.json``.
+
+Example
+-------
+ncgrasp bench-perception --objects duck bottle doralogo box cylinder --seeds 0-49
+ncgrasp bench-perception --seeds 0-9 --backends small_gicp open3d --out results/bench-perception-libs
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+
+from ncgrasp.experiments.errors import UsageError, check_object_names, make_output_dir
+from ncgrasp.experiments.results_md import markdown_table, write_results
+
+#: the goal of issue 13, reported next to the table
+WITHIN_MM = 5.0
+WITHIN_DEG = 5.0
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``"0-49"``, ``"0,3,7"`` or a mix (``"0-9,20"``) -> sorted unique seeds (>= 0)."""
+    seeds: set[int] = set()
+    try:
+        for part in text.split(","):
+            part = part.strip()
+            if not part:
+                continue
+            if "-" in part:
+                lo, hi = (int(x) for x in part.split("-", 1))
+                if hi < lo:
+                    raise ValueError
+                seeds.update(range(lo, hi + 1))
+            else:
+                seeds.add(int(part))
+    except ValueError:
+        raise UsageError(f"--seeds must look like 0-49 or 0,1,2, got {text!r}") from None
+    if not seeds or min(seeds) < 0:
+        raise UsageError(f"--seeds must name seeds >= 0, got {text!r}")
+    return sorted(seeds)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--objects", nargs="+", default=None, help="default: every shipped object")
+    parser.add_argument("--seeds", default="0-49", help="trial seeds, e.g. 0-49 or 0,1,2 (default 0-49)")
+    parser.add_argument("--backends", nargs="+", default=None, choices=["small_gicp", "open3d"],
+                        help="ICP libraries to compare (default: the scenario's)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="scenario override (repeatable)")
+    parser.add_argument("--out", default="results/bench-perception", metavar="DIR",
+                        help="output directory: bench-perception.md and rows.json (every estimate)")
+
+
+def _pct(values, q):
+    if not values:
+        return float("nan")
+    v = sorted(values)
+    k = (len(v) - 1) * q
+    lo, hi = int(k), min(int(k) + 1, len(v) - 1)
+    return v[lo] + (v[hi] - v[lo]) * (k - lo)
+
+
+def summarize(rows: list[dict]) -> dict:
+    """Statistics of one object's (and backend's) rows (see the module docstring)."""
+    ok = [r for r in rows if r["status"] == "ok"]
+    pos = [1000 * r["position_error"] for r in ok]
+    rot = [r["rotation_error_deg"] for r in ok]
+    within = sum(1 for r in ok if 1000 * r["position_error"] <= WITHIN_MM and r["rotation_error_deg"] <= WITHIN_DEG)
+    med = lambda key: statistics.median(r[key] for r in rows) if rows else float("nan")  # noqa: E731
+    return {"n": len(rows), "trusted": len(ok), "median_mm": _pct(pos, 0.5), "p90_mm": _pct(pos, 0.9),
+            "median_deg": _pct(rot, 0.5), "p90_deg": _pct(rot, 0.9), "within": within / max(len(rows), 1),
+            "fail_perception": len(rows) - len(ok), "render_s": med("render_s"), "cloud_s": med("cloud_s"),
+            "registration_s": med("registration_s"), "total_s": med("total_s"), "cpu_s": med("cpu_s"),
+            "total_p90_s": _pct([r["total_s"] for r in rows], 0.9), "cpu_p90_s": _pct([r["cpu_s"] for r in rows], 0.9)}
+
+
+def run(args: argparse.Namespace) -> int:
+    from ncgrasp.models.objects import names
+
+    objects = check_object_names(args.objects or names())
+    seeds = parse_seeds(args.seeds)
+    out = make_output_dir(args.out)
+    import dataclasses
+
+    import numpy as np
+    from tqdm import tqdm
+
+    from ncgrasp.station.scenario import ScenarioError, load_scenario, scenario_with
+    from ncgrasp.station.trial import settle_for_perception
+
+    rows = []
+    for name in objects:
+        try:
+            scenario = load_scenario(None, [f"object_name={name}", "perception.mode=rgbd", *args.overrides])
+        except ScenarioError as exc:
+            raise UsageError(str(exc)) from None
+        backends = args.backends or [scenario.perception.registration.backend]
+        variants = {b: scenario_with(scenario, [f"perception.registration.backend={b}"]) for b in backends}
+        for seed in tqdm(seeds, desc=name, leave=False):
+            rig, X_true, depth_seed = settle_for_perception(scenario, seed)
+            capture = rig.perceiver.capture(rig.context)
+            for backend, variant in variants.items():
+                seen = rig.perceiver.estimate(capture, variant.perception, np.random.default_rng(depth_seed), X_true)
+                rec = seen.record
+                rows.append({"object": name, "seed": seed, "backend": backend, "status": rec["status"],
+                             "reason": rec["reason"], "points": rec["points_seen"],
+                             "position_error": rec["position_error"], "rotation_error_deg": rec["rotation_error_deg"],
+                             "fitness": rec["fitness"], "inlier_rmse": rec["inlier_rmse"],
+                             "render_s": seen.wall["render"], "cloud_s": seen.wall["noise_and_cloud"],
+                             "registration_s": seen.wall["registration"],
+                             "total_s": seen.wall["render"] + seen.wall["noise_and_cloud"]
+                             + seen.wall["registration"], "cpu_s": seen.wall["cpu"]})
+    head = (f"Seeds {seeds[0]}-{seeds[-1]} ({len(seeds)}) per object, overrides {args.overrides}; camera "
+            f"{dataclasses.asdict(scenario.perception.camera)}, noise {dataclasses.asdict(scenario.perception.noise)}. "
+            "Errors modulo symmetry over the trusted estimates; *within* = share of ALL seeds estimated within "
+            f"{WITHIN_MM:g} mm and {WITHIN_DEG:g} deg; times per estimate: median wall s of the render, noise + "
+            "cloud + crop, registration and their total (p90), and the process's CPU s of all three (p90); "
+            "registration single-threaded; measured on a shared, loaded machine.")
+    table = []
+    for name in objects:
+        for backend in (args.backends or [None]):
+            sel = [r for r in rows if r["object"] == name and (backend is None or r["backend"] == backend)]
+            st = summarize(sel)
+            table.append([name, sel[0]["backend"], st["n"], f"{st['median_mm']:.2f}", f"{st['p90_mm']:.2f}",
+                          f"{st['median_deg']:.2f}", f"{st['p90_deg']:.2f}", f"{100 * st['within']:.0f} %",
+                          st["fail_perception"], f"{st['render_s']:.3f}", f"{st['cloud_s']:.3f}",
+                          f"{st['registration_s']:.3f}", f"{st['total_s']:.2f} ({st['total_p90_s']:.2f})",
+                          f"{st['cpu_s']:.2f} ({st['cpu_p90_s']:.2f})"])
+    md = head + "\n\n" + markdown_table(
+        ["object", "backend", "n", "pos median mm", "pos p90 mm", "rot median deg", "rot p90 deg",
+         "within 5 mm & 5 deg", "fail_perception", "render s", "cloud s", "registration s", "total s (p90)",
+         "CPU s (p90)"], table, align=["l", "l"] + ["r"] * 12)
+    print(md, end="")
+    write_results(out, "bench-perception", md)
+    from ncgrasp.models.fileio import write_atomic
+
+    write_atomic(out / "rows.json", json.dumps(rows, indent=1))
+    return 0
