@@ -63,6 +63,10 @@ POLISH_STEPS = ((2.0, 0.001), (1.0, 0.0005), (0.5, 0.00025), (0.25, 0.000125))
 POLISH_SWEEPS = 3
 #: repeats of one improving move in the polish
 POLISH_LINE = 6
+#: m, the lowest model point may float this far above the bin floor without penalty
+SUPPORT_TOLERANCE = 0.005
+#: m, each of these beyond the tolerance counts like a fully contradicted model
+SUPPORT_SCALE = 0.01
 #: weight of the contradicted share in the score
 FREE_SPACE_WEIGHT = 1.0
 
@@ -398,16 +402,25 @@ def _rotation_only(X: np.ndarray) -> np.ndarray:
 
 
 def contradicted(model: ModelCloud, X_WO: np.ndarray, view: View) -> float:
-    """Share of the camera-facing model points that the view rules out (see the module docstring)."""
+    """Share of the model points the view and the bin rule out.
+
+    A camera-facing point (seen steeply enough to be measured) is ruled out when
+    the camera saw something behind it (free space); any point is ruled out when
+    it lies under the bin floor. Plus the support gap: the object rests in the
+    bin, so its lowest point more than ``SUPPORT_TOLERANCE`` above the floor
+    adds ``(gap - SUPPORT_TOLERANCE) / SUPPORT_SCALE``.
+    """
     p_W = transform(X_WO, model.points)
     n_W = transform(_rotation_only(X_WO), model.normals)
+    z_B = transform(np.linalg.inv(view.X_WB), p_W)[:, 2] - view.floor_z
+    below_all = z_B < -FLOOR_TOLERANCE
+    support = max(0.0, float(np.min(z_B)) - SUPPORT_TOLERANCE) / SUPPORT_SCALE
     ray = view.X_WC[:3, 3] - p_W
     ray /= np.linalg.norm(ray, axis=1, keepdims=True)
     facing = np.einsum("ij,ij->i", n_W, ray) > FACING_COSINE  # seen steeply enough to be measured
     if not np.any(facing):
         return 1.0
-    p_B = transform(np.linalg.inv(view.X_WB), p_W[facing])
-    below = p_B[:, 2] < view.floor_z - FLOOR_TOLERANCE
+    below = below_all[facing]
     p_C = transform(np.linalg.inv(view.X_WC), p_W[facing])
     z = p_C[:, 2]
     h, w = view.depth.shape
@@ -421,7 +434,9 @@ def contradicted(model: ModelCloud, X_WO: np.ndarray, view: View) -> float:
     idx = np.nonzero(inside)[0]
     measured = view.depth[v[idx], u[idx]]
     seen_behind[idx] = np.isfinite(measured) & (measured > z[idx] + FREE_SPACE_TOLERANCE)
-    return float(np.mean(below | seen_behind))
+    n_facing = int(np.count_nonzero(facing))
+    ruled_out = np.count_nonzero(below | seen_behind) + np.count_nonzero(below_all) - np.count_nonzero(below)
+    return float(ruled_out / (n_facing + np.count_nonzero(below_all) - np.count_nonzero(below))) + support
 
 
 def score(model: ModelCloud, X_WO: np.ndarray, scene_W: np.ndarray, view: View,
