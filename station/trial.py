@@ -51,7 +51,7 @@ from ncgrasp.station.object_physics import finger_friction, object_friction, set
 from ncgrasp.station.pinned import PINNED_FACTOR, PinnedProbe
 from ncgrasp.station.command import CommandSource, HandStep, Timeline
 from ncgrasp.station.outcome import DeliveryRegion, Outcome, classify, rotation_angle, slip_summary
-from ncgrasp.station.perception.look import LookPlan, plan_look
+from ncgrasp.station.perception.look import LookError, LookPlan, plan_look
 from ncgrasp.station.perception.step import Perceiver
 from ncgrasp.station.scenario import Scenario
 from ncgrasp.station.task import PickPlanner, rank_candidates
@@ -209,15 +209,35 @@ class TrialRig:
             raise RuntimeError(f"mobile base must have x, y, yaw (3 positions), has {n_b}")
         return np.array([w.base_x, w.base_y, math.radians(w.base_yaw_deg)])
 
-    def look_plan(self, scenario: Scenario) -> LookPlan:
-        """The arm's trajectory from park to the look pose of ``scenario.perception.look`` (cached)."""
-        key = json.dumps(dataclasses.asdict(scenario.perception.look), sort_keys=True)
+    def _look_key(self, scenario: Scenario) -> str:
+        return json.dumps({"look": dataclasses.asdict(scenario.perception.look),
+                           "park": self.park(scenario).tolist(), "base": self.base_q(scenario).tolist()},
+                          sort_keys=True)
+
+    def look_plan(self, scenario: Scenario) -> LookPlan | None:
+        """The arm's trajectory from park to the look pose of ``scenario.perception.look``
+        (cached per look pose and park / base configuration); None when there is none
+        (:meth:`look_failure` says why)."""
+        key = self._look_key(scenario)
         if key not in self._look_plans:
-            self._look_plans[key] = plan_look(self.plant, self.planner, self.park(scenario),
-                                              self.perceiver.X_WB, self.perceiver.X_PC,
-                                              scenario.perception.look, scenario.trajectory.sample_dt,
-                                              self.obj_body)
-        return self._look_plans[key]
+            ctx = self.planner.context
+            base = self.plant.GetPositions(ctx, self.base).copy()
+            self.plant.SetPositions(ctx, self.base, self.base_q(scenario))
+            try:
+                self._look_plans[key] = plan_look(self.plant, self.planner, self.park(scenario),
+                                                  self.perceiver.X_WB, self.perceiver.X_PC,
+                                                  scenario.perception.look, scenario.trajectory.sample_dt,
+                                                  self.obj_body)
+            except LookError as exc:
+                self._look_plans[key] = f"look pose: {exc}"
+            finally:
+                self.plant.SetPositions(ctx, self.base, base)
+        plan = self._look_plans[key]
+        return None if isinstance(plan, str) else plan
+
+    def look_failure(self, scenario: Scenario) -> str:
+        """Why :meth:`look_plan` is None ("" when there is a plan)."""
+        return "" if self.look_plan(scenario) is not None else self._look_plans[self._look_key(scenario)]
 
     def frame_pose(self, context, name: str) -> RigidTransform:
         return self.plant.GetFrameByName(name).CalcPoseInWorld(self.plant.GetMyContextFromRoot(context))
@@ -297,7 +317,8 @@ def _reset(rig: TrialRig, scenario: Scenario, drawn: dict) -> None:
     arm, hold = None, park
     if scenario.perception.mode == "rgbd":  # the arm moves to the look pose while the object settles
         look = rig.look_plan(scenario)
-        arm, hold = look.trajectory.to_piecewise_polynomial(), look.q_look
+        if look is not None:  # (without one the arm stays parked and the trial is fail_perception)
+            arm, hold = look.trajectory.to_piecewise_polynomial(), look.q_look
     timeline = Timeline(arm=arm, arm_hold=hold, base_q=rig.base_q(scenario),
                         hand=[HandStep(0.0, np.zeros(len(HAND_JOINTS)))],
                         torque_limit=drawn["finger_torque_limit"],
@@ -470,7 +491,8 @@ def _settle(rig: TrialRig, scenario: Scenario, result: TrialResult) -> tuple[Rig
     plant = rig.plant
     pc = plant.GetMyContextFromRoot(rig.context)
     t0 = time.perf_counter()
-    t_look = rig.look_plan(scenario).trajectory.end_time if scenario.perception.mode == "rgbd" else 0.0
+    look = rig.look_plan(scenario) if scenario.perception.mode == "rgbd" else None
+    t_look = look.trajectory.end_time if look is not None else 0.0
     _advance(rig, scenario, max(scenario.object.settle_time, t_look))
     obj_instance = plant.GetModelInstanceByName(rig.info.model_name)
     while rig.context.get_time() < scenario.object.settle_max_time - 1e-9:
@@ -490,7 +512,11 @@ def _perceive(rig: TrialRig, scenario: Scenario, X_WO_true: RigidTransform, draw
     if scenario.perception.mode != "rgbd":
         result.perception = {"mode": "truth_noise"}
         return _perceive_truth_noise(X_WO_true, drawn)
-    X_WO = _perceive_rgbd(rig, scenario, X_WO_true, drawn["_depth_noise_seed"], result)
+    if rig.look_plan(scenario) is None:
+        result.perception = {"mode": "rgbd", "status": "no_look_pose", "reason": rig.look_failure(scenario)}
+        X_WO = None
+    else:
+        X_WO = _perceive_rgbd(rig, scenario, X_WO_true, drawn["_depth_noise_seed"], result)
     if X_WO is None:
         result.outcome = Outcome.FAIL_PERCEPTION
         result.diagnostics = f"perception: {result.perception['reason']}"
@@ -514,6 +540,8 @@ def settle_for_perception(scenario: Scenario, seed: int, rig: TrialRig | None = 
     if scenario.perception.mode != "rgbd":
         raise ValueError("settle_for_perception needs perception.mode = rgbd")
     rig = rig or get_rig(scenario)
+    if rig.look_plan(scenario) is None:
+        raise ValueError(rig.look_failure(scenario))
     drawn = _draw(scenario, int(seed), rig)
     _reset(rig, scenario, drawn)
     rig.simulator.Initialize()

@@ -125,6 +125,17 @@ def test_trial_without_trusted_estimate_is_fail_perception():
     assert result.wall["perception_render"] > 0
 
 
+def test_unreachable_look_pose_is_fail_perception():
+    from ncgrasp.station.outcome import Outcome
+    from ncgrasp.station.trial import run_trial
+
+    scenario = load_scenario(None, ["object_name=box", "perception.mode=rgbd", "workcell.base_x=-2.5"])
+    result = run_trial(scenario, 0)
+    assert result.outcome is Outcome.FAIL_PERCEPTION, result.diagnostics
+    assert result.perception["status"] == "no_look_pose"
+    assert result.diagnostics.startswith("perception: look pose: ")
+
+
 def test_perception_is_deterministic_for_a_seed(rgbd_rig):
     from ncgrasp.station.trial import settle_for_perception
 

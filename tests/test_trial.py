@@ -57,7 +57,9 @@ def test_zero_finger_torque_fails_by_sliding():
 
 
 def test_unreachable_object_is_motion_planning_failure():
-    s = load_scenario(None, BOX_TOP + ["workcell.base_x=-2.5"])
+    # perceived without the camera: with it the look pose is out of reach too (fail_perception,
+    # tests/test_perception.py::test_unreachable_look_pose_is_fail_perception)
+    s = load_scenario(None, BOX_TOP + ["workcell.base_x=-2.5", "perception.mode=truth_noise"])
     r = run_trial(s, 0)
     assert r.outcome is Outcome.FAIL_MOTION_PLANNING, r.to_dict()
     assert r.grasp_id is None and r.candidates > 0
