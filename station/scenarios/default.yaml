@@ -37,7 +37,7 @@ object:
   settle_damping: 20.0       # 1/s, viscous settling aid on the object during the settle phase only (0 = off)
 
 perception:
-  mode: truth_noise              # rgbd: the hand camera looks at the bin, the pose comes from the depth image | truth_noise: true pose + the Gaussian noise below (arm stays parked)
+  mode: rgbd                     # rgbd: the hand camera looks at the bin, the pose comes from the depth image | truth_noise: true pose + the Gaussian noise below (arm stays parked)
   position_noise_std: 0.002      # m, truth_noise only: per-axis Gaussian noise of the perceived position
   rotation_noise_std_deg: 1.0    # deg, truth_noise only: angle of a random-axis rotation perturbing the perceived orientation
   camera:                        # eye-in-hand RGBD camera on the palm (frame dora_hand::camera, models/dora_hand.py)
