@@ -14,8 +14,9 @@ estimated within 5 mm and 5 deg, the untrusted count (fail_perception), and
 the median time per estimate: render, noise + cloud + crop, registration,
 total.
 
-The table goes to stdout and to ``OUT/bench-perception.md`` (+ sidecar), every
-estimate's row to ``OUT/rows.json``.
+The table goes to stdout and to ``OUT/bench-perception.md`` (with several
+``--backends``: ``OUT/bench-perception-libs.md``; + sidecar), every estimate's row
+to ``OUT/rows.json``.
 
 Example
 -------
@@ -149,7 +150,8 @@ def run(args: argparse.Namespace) -> int:
          "within 5 mm & 5 deg", "fail_perception", "render s", "cloud s", "registration s", "total s (p90)",
          "CPU s (p90)"], table, align=["l", "l"] + ["r"] * 12)
     print(md, end="")
-    write_results(out, "bench-perception", md)
+    write_results(out, "bench-perception" if not args.backends or len(args.backends) == 1
+                  else "bench-perception-libs", md)
     from ncgrasp.models.fileio import write_atomic
 
     write_atomic(out / "rows.json", json.dumps(rows, indent=1))

@@ -337,3 +337,18 @@ def test_rgbd_trial_is_deterministic_for_a_seed():
     assert a.outcome.value != "error", a.diagnostics
     assert a.perception["status"] == "ok"
     assert a.comparable() == b.comparable()
+
+
+@pytest.mark.slow
+def test_rgbd_box_top_trial_delivers():
+    """The box top-grasp trial of tests/test_trial.py with the camera: the estimate is within
+    2 mm / 2 deg and the box reaches the tray (the pick starts from the look pose, so its
+    trajectories, and the slip, differ from the truth_noise trial's)."""
+    from ncgrasp.station.outcome import Outcome
+    from ncgrasp.station.trial import run_trial
+
+    scenario = load_scenario(None, ["object_name=box", "planner=random", "object.drop_orientation=upright",
+                                    "selection.max_approach_z=-0.9", "perception.mode=rgbd"])
+    r = run_trial(scenario, 0)
+    assert r.perception["position_error"] < 0.002 and r.perception["rotation_error_deg"] < 2.0
+    assert r.outcome in (Outcome.SUCCESS, Outcome.SUCCESS_SLIDING), r.to_dict()

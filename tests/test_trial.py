@@ -11,9 +11,12 @@ from ncgrasp.station.scenario import load_scenario
 from ncgrasp.station.trial import run_trial
 from headless_chromium import find_chromium
 
-#: the box, dropped upright, picked with top grasps only (approach axis pointing down)
+#: the box, dropped upright, picked with top grasps only (approach axis pointing down); these
+#: tests are about the pick's physics and the trial's machinery, so the perceived pose is the
+#: truth plus noise and the arm starts parked (the rgbd pipeline: tests/test_perception.py,
+#: whose test_rgbd_box_top_trial_delivers runs this trial with the camera)
 BOX_TOP = ["object_name=box", "planner=random", "object.drop_orientation=upright",
-           "selection.max_approach_z=-0.9"]
+           "selection.max_approach_z=-0.9", "perception.mode=truth_noise"]
 
 
 @pytest.fixture(scope="module")
@@ -57,9 +60,9 @@ def test_zero_finger_torque_fails_by_sliding():
 
 
 def test_unreachable_object_is_motion_planning_failure():
-    # perceived without the camera: with it the look pose is out of reach too (fail_perception,
+    # (with the camera the look pose is out of reach too: fail_perception,
     # tests/test_perception.py::test_unreachable_look_pose_is_fail_perception)
-    s = load_scenario(None, BOX_TOP + ["workcell.base_x=-2.5", "perception.mode=truth_noise"])
+    s = load_scenario(None, BOX_TOP + ["workcell.base_x=-2.5"])
     r = run_trial(s, 0)
     assert r.outcome is Outcome.FAIL_MOTION_PLANNING, r.to_dict()
     assert r.grasp_id is None and r.candidates > 0
