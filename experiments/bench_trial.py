@@ -96,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
             full = r.outcome.value not in ("fail_motion_planning", "error")
             print(f"  {name:<10} seed {seed:<10d} {r.outcome.value:<21} {'full' if full else 'no plan':<7} "
                   f"sim {r.sim_time:6.2f} s  wall {r.wall['total']:6.2f} s (planning {r.wall.get('planning', 0.0):5.2f} s, "
-                  f"perception {sum(v for k, v in r.wall.items() if k.startswith('perception_')):4.2f} s)"
+                  f"perception {sum(r.wall.get('perception_' + k, 0.0) for k in ('render', 'noise_and_cloud', 'registration')):4.2f} s)"
                   f"  RTF {r.sim_time / max(r.wall['total'], 1e-9):5.2f}")
             per_trial.append([name, seed, r.outcome.value, "full" if full else "no plan", f"{r.sim_time:.2f}",
                               f"{r.wall['total']:.2f}", f"{r.wall.get('planning', 0.0):.2f}",

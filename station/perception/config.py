@@ -92,17 +92,20 @@ class LookPose:
 
     The camera's optical centre is put ``height`` above the point
     (``offset_x``, ``offset_y``) of the bin's inner floor, its optical axis
-    pointing down (-z of B) and its image right along +x of B (the bin's long
-    side along the wide field of view). The arm reaches it by the station's IK
+    pointing down (-z of B) and its image right along +x of B turned by
+    ``yaw_deg`` about +z of B. The arm reaches it by the station's IK
     (camera frame as end effector) while the object settles.
     """
 
     height: float
     offset_x: float
     offset_y: float
+    yaw_deg: float
 
     def __post_init__(self):
         _positive("height", self.height)
+        if not -180.0 <= self.yaw_deg <= 180.0:
+            raise ValueError(f"yaw_deg must be in [-180, 180], got {self.yaw_deg}")
 
 
 @dataclass(frozen=True)

@@ -49,7 +49,9 @@ class LookPlan:
 
 def look_camera_pose(X_WB: np.ndarray, look: LookPose) -> np.ndarray:
     """(4, 4) X_WC of the look pose, given the bin frame X_WB (4, 4)."""
-    R_BC = np.diag([1.0, -1.0, -1.0])  # x_C = x_B, z_C = -z_B (down), y_C = z_C x x_C
+    c, s = np.cos(np.radians(look.yaw_deg)), np.sin(np.radians(look.yaw_deg))
+    R_yaw = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    R_BC = R_yaw @ np.diag([1.0, -1.0, -1.0])  # x_C = x_B turned by yaw, z_C = -z_B (down)
     X_BC = np.eye(4)
     X_BC[:3, :3] = R_BC
     X_BC[:3, 3] = [look.offset_x, look.offset_y, look.height]

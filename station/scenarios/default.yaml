@@ -56,6 +56,7 @@ perception:
     height: 0.42                 # m, camera above the bin's inner floor (walls are 0.15 m high)
     offset_x: 0.0                # m, look point on the bin floor, bin frame
     offset_y: 0.0                # m
+    yaw_deg: 0.0                 # deg, image right = the bin's +x turned by this about the vertical
   registration:                  # station/perception/registration.py
     backend: small_gicp          # ICP library: small_gicp | open3d (optional, for the comparison only; docs/results/perception.md)
     model_points: 3000           # points sampled evenly on the object mesh (fixed seed)
