@@ -8,14 +8,18 @@ file holding one JSON object (may span several lines)::
      "mu": 0.5, "k": 0.005, "edges": 8, "torque_scale": 1.0, "com": [x, y, z]}
 
 ``mu``, ``k``, ``edges``, ``torque_scale`` and ``com`` are optional per grasp
-and fall back to the command-line flags (per-grasp values win). 2D grasps use
+and fall back to the command-line flags (per-grasp values win).
+``--object NAME|MESH`` takes the centre of mass and the torque scale λ from a
+shipped object or a mesh file: λ = its largest centre-of-mass-to-vertex
+distance (:func:`ncgrasp.planning.metric.quality.object_torque_scale`, what the planners
+use); without it λ is ``--torque-scale`` (default 1 m, the paper's 2-D examples). 2D grasps use
 2-vectors and two curvature values (edge +u, edge -u). A normal within 1 % of
 unit length is normalized; anything else is an error. Unknown keys are errors.
 
 Output: one JSON line per grasp, in input order, to stdout or ``--output``::
 
     {"standard": {"ferrari_canny_l1", "ferrari_canny_linf", "gws_volume", "force_closure", "status"},
-     "expanded": {...same keys}}
+     "expanded": {...same keys}, "torque_scale": lambda (m) the grasp was evaluated with}
 
 ``--workers N`` evaluates with N processes (``auto``, the default, uses every
 core once the input has at least :data:`AUTO_PARALLEL_MIN` grasps, else 1).
@@ -71,6 +75,9 @@ def add_arguments(parser) -> None:
                         help=f"torque scale lambda, m: torque / lambda (default {DEFAULT_TORQUE_SCALE})")
     parser.add_argument("--com", type=float, nargs="+", metavar="X",
                         help="centre of mass (torque reference), 2 or 3 numbers (default: origin)")
+    parser.add_argument("--object", metavar="NAME|MESH",
+                        help="take the centre of mass and lambda (its largest centre-of-mass-to-vertex distance) "
+                             "from a shipped object or a mesh file (overrides --com and --torque-scale)")
     parser.add_argument("--workers", default="auto",
                         help=f"processes: an integer >= 1, or 'auto' (all cores from {AUTO_PARALLEL_MIN} grasps)")
 
@@ -258,6 +265,20 @@ def check_workers(value: str) -> str:
     return value
 
 
+def _object_defaults(object_or_mesh: str) -> dict:
+    """``{"com", "torque_scale"}`` of a shipped object or a mesh file (UsageError if bad)."""
+    from ncgrasp.planning.grasp.grasp_cache import resolve_object
+    from ncgrasp.planning.grasp.mesh_checks import MeshError
+    from ncgrasp.planning.metric.quality import object_torque_scale
+
+    try:
+        obj = resolve_object(object_or_mesh)
+    except MeshError as exc:
+        raise UsageError(f"--object: {exc}") from None
+    return {"com": [float(x) for x in obj.com],
+            "torque_scale": object_torque_scale(obj.mesh.vertices, obj.com)}
+
+
 def run(args) -> int:
     from ncgrasp.planning.metric.quality import evaluate_batch
 
@@ -273,6 +294,8 @@ def run(args) -> int:
         raise UsageError(f"--com: coordinates must have magnitude at most {MAX_MAGNITUDE:g}")
     defaults = {"mu": args.mu, "k": args.k, "edges": args.edges, "torque_scale": args.torque_scale,
                 "com": None if args.com is None else list(args.com)}
+    if getattr(args, "object", None) is not None:
+        defaults.update(_object_defaults(args.object))
     try:
         checked_params(defaults)
     except ValueError as exc:
@@ -286,7 +309,8 @@ def run(args) -> int:
         results = evaluate_batch(grasps, params, workers=workers)
     except ValueError as exc:  # e.g. a dimension mismatch between a grasp and --com
         raise UsageError(str(exc)) from None
-    text = "".join(json.dumps(r.to_dict()) + "\n" for r in results)
+    text = "".join(json.dumps({**r.to_dict(), "torque_scale": p.torque_scale}) + "\n"
+                   for r, p in zip(results, params))
     if args.output is None:
         sys.stdout.write(text)
     else:

@@ -27,6 +27,24 @@ def test_round_trip_is_exact(db, tmp_path):
     assert not list(tmp_path.glob(".*tmp"))  # no temporary file left behind
 
 
+def test_header_records_the_object_torque_scale(db):
+    """λ = the bottle's largest centre-of-mass-to-vertex distance, recorded with its rule; the grasps' metrics
+    are the ones of that λ."""
+    from ncgrasp.planning.metric.quality import Contact, Grasp, MetricParams, evaluate
+    from ncgrasp.planning.grasp.sampler import contact_directions
+
+    obj = grasp_cache.resolve_object("bottle")
+    lam = float(np.max(np.linalg.norm(obj.mesh.vertices - obj.com, axis=1)))
+    mp = db.header.metric_params
+    assert mp["torque_scale"] == pytest.approx(lam, rel=1e-12) and mp["torque_scale_rule"] == "max_com_vertex_distance"
+    assert db.header.planner_params["object_torque_scale"] is True
+    g = db.grasps[0]
+    qc = [Contact(c.p_OC, c.n_O, tangent=contact_directions(c.n_O, 8)[0], curvature=k)
+          for c, k in zip(g.contacts, g.kappa)]
+    q = evaluate(Grasp(tuple(qc), com=obj.com), MetricParams(torque_scale=mp["torque_scale"]))
+    assert (q.standard, q.expanded) == (g.standard, g.expanded)
+
+
 def test_corrupted_truncated_and_mismatched_files_are_refused(db, tmp_path):
     path = db.save(tmp_path / "db.json")
     text = path.read_text()

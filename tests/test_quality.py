@@ -219,3 +219,40 @@ def test_convex_curvature_or_zero_gain_leaves_the_cone_unchanged():
     g2 = antipodal_2d(kappa=([2.0, 5.0], [1.0, 1.0]))
     assert quality.evaluate(g2, MetricParams(mu=0.5, k=0.0)).expanded == quality.evaluate(g2, MetricParams(mu=0.5)).standard
     assert quality.evaluate(g2, MetricParams(mu=0.5, k=0.05)).expanded.ferrari_canny_l1 > q.standard.ferrari_canny_l1
+
+
+def test_object_torque_scale_is_the_largest_com_vertex_distance():
+    """λ of a box centred at its com is its half-diagonal; it scales with the object."""
+    v = np.array([[x, y, z] for x in (-0.04, 0.04) for y in (-0.03, 0.03) for z in (0.0, 0.05)])
+    com = np.array([0.0, 0.0, 0.025])
+    assert quality.object_torque_scale(v, com) == pytest.approx(np.sqrt(0.04**2 + 0.03**2 + 0.025**2), rel=1e-15)
+    assert quality.object_torque_scale(3.0 * v, 3.0 * com) == pytest.approx(3.0 * quality.object_torque_scale(v, com),
+                                                                            rel=1e-14)
+    with pytest.raises(ValueError):
+        quality.object_torque_scale(v[:1], v[0])  # a single point at the com: no length
+
+
+@pytest.mark.parametrize("s", [0.1, 3.7])
+def test_metrics_unchanged_when_object_contacts_and_lambda_scale_together(s):
+    """ε (L1 and L∞) and V_GWS are scale invariant with λ = a length of the object.
+
+    Points, centre of mass and λ scale by s; κ (a curvature, 1/m) by 1/s and k (m) by s, so
+    ζ = k κ is unchanged.  With λ fixed instead, the torques (and the metrics) would change.
+    """
+    rng = np.random.default_rng(12)
+    n_fc = 0
+    for _ in range(25):
+        g = random_grasp(rng)
+        lam = 0.06
+        ref = quality.evaluate(g, MetricParams(torque_scale=lam, k=0.005))
+        gs = Grasp(tuple(Contact(s * c.point, c.normal, curvature=c.curvature / s) for c in g.contacts),
+                   com=s * g.com)
+        got = quality.evaluate(gs, MetricParams(torque_scale=s * lam, k=0.005 * s))
+        for a, b in ((ref.standard, got.standard), (ref.expanded, got.expanded)):
+            assert a.status == b.status
+            np.testing.assert_allclose([b.ferrari_canny_l1, b.ferrari_canny_linf, b.gws_volume],
+                                       [a.ferrari_canny_l1, a.ferrari_canny_linf, a.gws_volume], rtol=1e-9, atol=0)
+        n_fc += ref.expanded.force_closure
+        fixed = quality.evaluate(gs, MetricParams(torque_scale=lam, k=0.005 * s))
+        assert fixed.expanded.gws_volume != pytest.approx(ref.expanded.gws_volume, rel=1e-3)
+    assert n_fc >= 3   # the invariance is checked on grasps in force closure too

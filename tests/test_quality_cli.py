@@ -40,7 +40,8 @@ def test_valid_jsonl_matches_the_api(tmp_path, capsys):
     lines = [json.loads(x) for x in out.splitlines()]
     assert len(lines) == 2
     for d in lines:
-        assert set(d) == {"standard", "expanded"} and set(d["standard"]) == KEYS == set(d["expanded"])
+        assert set(d) == {"standard", "expanded", "torque_scale"} and set(d["standard"]) == KEYS == set(d["expanded"])
+        assert d.pop("torque_scale") == 1.0   # the default lambda, recorded with every result
     # per-grasp fields win over flags (G2D has k = 0.05), flags fill the rest (G3D gets k = 0.01)
     g2 = Grasp((Contact([-2, 0], [-1, 0], [0, 1], [4, 4]), Contact([2, 0], [1, 0], [0, 1], [4, 4])), com=[0, 0])
     assert lines[0] == evaluate(g2, MetricParams(mu=0.5, k=0.05)).to_dict()
@@ -48,6 +49,27 @@ def test_valid_jsonl_matches_the_api(tmp_path, capsys):
     c = G3D["contacts"]
     g3 = Grasp(tuple(Contact(x["point"], x["normal"], curvature=x.get("curvature")) for x in c), com=[0, 0, 0.01])
     assert lines[1] == evaluate(g3, MetricParams(k=0.01)).to_dict()
+
+
+def test_object_sets_com_and_the_object_torque_scale(tmp_path, capsys):
+    """--object NAME: lambda = the largest centre-of-mass-to-vertex distance, the com from the object."""
+    import numpy as np
+
+    from ncgrasp.planning.grasp.grasp_cache import resolve_object
+
+    path = _write(tmp_path, json.dumps({"contacts": G3D["contacts"]}) + "\n")
+    rc, out, err = _run(capsys, "--input", path, "--object", "bottle")
+    assert rc == 0 and err == ""
+    d = json.loads(out)
+    obj = resolve_object("bottle")
+    lam = float(np.max(np.linalg.norm(obj.mesh.vertices - obj.com, axis=1)))
+    assert d.pop("torque_scale") == pytest.approx(lam, rel=1e-12) and 0.05 < lam < 0.08
+    c = G3D["contacts"]
+    g = Grasp(tuple(Contact(x["point"], x["normal"], curvature=x.get("curvature")) for x in c), com=obj.com)
+    assert d == evaluate(g, MetricParams(torque_scale=lam)).to_dict()
+    assert d != evaluate(g, MetricParams()).to_dict()   # lambda matters
+    rc, out, err = _run(capsys, "--input", path, "--object", "no_such_thing")
+    assert rc == 2 and out == "" and err.count("\n") == 1 and "--object" in err
 
 
 def test_single_multiline_object_and_output_file(tmp_path, capsys):

@@ -159,12 +159,12 @@ def test_planner_kappa_and_metrics_equal_the_reference_path(planner):
     for g in res.grasps:
         qc, ref = [], []
         for c, k in zip(g.contacts, g.kappa):
-            u, dirs = contact_directions(c.n_O, s.params.metric.edges)
+            u, dirs = contact_directions(c.n_O, s.metric.edges)
             r = section_kappa(s.mesh, c.p_OC, c.n_O, dirs, s.params.kappa_h, None)
             ref.append(r)
             qc.append(Contact(point=c.p_OC, normal=c.n_O, tangent=u, curvature=r))
         np.testing.assert_allclose(g.kappa, np.array(ref), rtol=0, atol=1e-12)
-        q = evaluate(Grasp(tuple(qc), com=s.com), s.params.metric)
+        q = evaluate(Grasp(tuple(qc), com=s.com), s.metric)
         for a, b in ((g.quality.standard, q.standard), (g.quality.expanded, q.expanded)):
             assert a.status == b.status
             np.testing.assert_allclose([a.ferrari_canny_l1, a.ferrari_canny_linf, a.gws_volume],

@@ -40,8 +40,9 @@ DEFAULT_N_GRASPS = 100
 #: seed of cached databases
 DEFAULT_SEED = 0
 #: bumped whenever a change of the planners' code changes the grasps a seed gives,
-#: so cached databases of older code are not reused
-ALGORITHM_VERSION = 3
+#: so cached databases of older code are not reused (4: the metric's torque scale λ is
+#: the object's largest centre-of-mass-to-vertex distance instead of 1 m)
+ALGORITHM_VERSION = 4
 
 
 @dataclass(frozen=True)

@@ -306,7 +306,8 @@ class GraspDatabase:
                                for c in g.contacts),
                 kappa=np.asarray(g.kappa, float), standard=g.quality.standard, expanded=g.quality.expanded))
         pp = sampler.params.to_dict()
-        metric = pp.pop("metric")
+        pp.pop("metric")
+        metric = sampler.metric_config()   # the metric actually used, λ included
         pp["planner"] = sampler.planner_config()
         header = DatabaseHeader(
             object=object_name, mesh_sha256=mesh_sha256, planner=sampler.name, planner_params=pp,

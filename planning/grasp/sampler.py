@@ -19,7 +19,7 @@ from __future__ import annotations
 import abc
 import enum
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 import trimesh
@@ -28,7 +28,8 @@ from ncgrasp.planning.metric import curvature, friction
 from ncgrasp.planning.grasp.closing import (ClosingParams, ClosingStatus, ObjectGeometry,
                               close_fingers, prepare_object)
 from ncgrasp.planning.grasp.hand import HandModel, load_hand_model
-from ncgrasp.planning.metric.quality import Contact, Grasp, GraspQuality, MetricParams, evaluate
+from ncgrasp.planning.metric.quality import (TORQUE_SCALE_RULE, Contact, Grasp, GraspQuality, MetricParams,
+                                             evaluate, object_torque_scale)
 
 __all__ = ["PlannerParams", "PlanStatus", "CandidateBatch", "PlannedGrasp", "PlanResult",
            "GraspSampler", "contact_directions"]
@@ -47,6 +48,11 @@ class PlannerParams:
     kappa_h : float — the metric's step h (m), for κ at the contacts
     closing : ClosingParams
     metric : MetricParams
+    object_torque_scale : bool — True (default): the metric's torque scale λ is the
+        object's largest centre-of-mass-to-vertex distance
+        (:func:`ncgrasp.planning.metric.quality.object_torque_scale`), replacing ``metric.torque_scale``;
+        False: ``metric.torque_scale`` as given (1 m by default, the planners before λ was
+        object-scaled)
     """
 
     batch_size: int = 64
@@ -55,6 +61,7 @@ class PlannerParams:
     kappa_h: float = curvature.DEFAULT_H
     closing: ClosingParams = field(default_factory=ClosingParams)
     metric: MetricParams = field(default_factory=MetricParams)
+    object_torque_scale: bool = True
 
     def __post_init__(self):
         if int(self.batch_size) != self.batch_size or self.batch_size < 1:
@@ -195,6 +202,17 @@ class GraspSampler(abc.ABC):
         self.mesh = self.obj.mesh
         self.hand = hand if hand is not None else load_hand_model()
         self.com = np.asarray(self.mesh.center_mass if com is None else com, dtype=float)
+        #: the metric parameters every grasp is evaluated with (λ resolved for this object)
+        self.metric: MetricParams = self.params.metric
+        if self.params.object_torque_scale:
+            self.metric = replace(self.params.metric,
+                                  torque_scale=object_torque_scale(self.mesh.vertices, self.com))
+
+    def metric_config(self) -> dict:
+        """The metric parameters to store in a database header (with the λ rule)."""
+        d = asdict(self.metric)
+        d["torque_scale_rule"] = TORQUE_SCALE_RULE if self.params.object_torque_scale else "fixed"
+        return d
 
     def open_preshape(self) -> np.ndarray:
         """The hand's open pre-shape (n_q,), from :func:`ncgrasp.models.dora_hand.open_configuration`
@@ -246,7 +264,7 @@ class GraspSampler(abc.ABC):
         kappa : (g, k, m) — κ along the pyramid-edge directions (1/m; NaN where failed)
         ok : (g,) bool — False where a contact has no mesh section (mesh_kappa would raise)
         """
-        m = self.params.metric.edges
+        m = self.metric.edges
         cs = [c for contacts in grasps for c in contacts]
         if not cs:
             return np.zeros((len(grasps), 0, m)), np.ones(len(grasps), dtype=bool)
@@ -263,7 +281,7 @@ class GraspSampler(abc.ABC):
         (:meth:`contact_kappa`); otherwise it is computed here (raises ValueError
         where a contact has no mesh section).
         """
-        m = self.params.metric.edges
+        m = self.metric.edges
         if kappa is None:
             kappa, ok = self.contact_kappa([tuple(contacts)])
             if not ok[0]:
@@ -273,7 +291,7 @@ class GraspSampler(abc.ABC):
         for c, k in zip(contacts, kappa):
             u, _ = contact_directions(c.n_O, m)
             qc.append(Contact(point=c.p_OC, normal=c.n_O, tangent=u, curvature=k))
-        quality = evaluate(Grasp(tuple(qc), com=self.com), self.params.metric)
+        quality = evaluate(Grasp(tuple(qc), com=self.com), self.metric)
         return np.asarray(kappa), quality
 
     def plan(self, n_grasps: int, seed: int, evaluate_quality: bool = True) -> PlanResult:
@@ -401,7 +419,7 @@ class GraspSampler(abc.ABC):
                         result.n_kappa_failed += 1
                         continue
                 else:
-                    kappa, quality = np.zeros((len(contacts), self.params.metric.edges)), None
+                    kappa, quality = np.zeros((len(contacts), self.metric.edges)), None
                 result.grasps.append(PlannedGrasp(X_OH=batch.X_OH[b].copy(), q_open=batch.q_open[b].copy(),
                                                   q=r.q.copy(), contacts=contacts, kappa=kappa,
                                                   quality=quality, candidate=base + b))

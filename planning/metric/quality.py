@@ -21,8 +21,12 @@ dimensions) is ``DEGENERATE`` with all values 0; fewer than two contacts is
 ``TOO_FEW_CONTACTS``.
 
 Wrenches are ``[f, (p - c) x f / lambda]`` with ``c`` the centre of mass and
-``lambda = torque_scale`` (m, default 1). Points, normals, tangents and the
-centre of mass are all expressed in one frame (usually the object frame O).
+``lambda = torque_scale`` (m). :class:`MetricParams` defaults to 1 (the
+paper's 2-D examples, Fig. 8/9); the planners use the object's own length,
+:func:`object_torque_scale` (the largest centre-of-mass-to-vertex distance, as
+GraspIt! and Dex-Net divide torques by a length of the object), so that ε is
+scale invariant and not dominated by torques. Points, normals, tangents and
+the centre of mass are all expressed in one frame (usually the object frame O).
 
 Cost: the L1 hull is one qhull call per cone; the exact L-infinity facet
 enumeration is fast for the Dora Hand's three contacts but grows
@@ -48,8 +52,33 @@ DEFAULT_MU = 0.5
 #: default expansion gain k, m. With the Dora Hand's h = 0.01 m a concave
 #: region of 2 cm radius (kappa ~ 50 1/m) expands the cone by zeta = 0.25.
 DEFAULT_K = 0.005
-#: default torque scale lambda, m
+#: default torque scale lambda, m (the paper's 2-D examples; 3-D objects use
+#: :func:`object_torque_scale`)
 DEFAULT_TORQUE_SCALE = 1.0
+#: name of the rule the planners use for lambda on 3-D objects (recorded with every database)
+TORQUE_SCALE_RULE = "max_com_vertex_distance"
+
+
+def object_torque_scale(vertices, com) -> float:
+    """The torque scale lambda of an object: its largest centre-of-mass-to-vertex distance.
+
+    Parameters
+    ----------
+    vertices : (n, d) float — the object's mesh vertices, m, in O (d = 2 or 3)
+    com : (d,) float — centre of mass, m, in O
+
+    Returns
+    -------
+    lambda : float > 0, m. Scaling the object (and its centre of mass) by s scales it by s.
+    """
+    v = np.asarray(vertices, dtype=float)
+    c = np.asarray(com, dtype=float)
+    if v.ndim != 2 or v.shape[0] == 0 or v.shape[1] != c.shape[0] or c.ndim != 1:
+        raise ValueError(f"vertices must be (n, d) and com (d,), got {v.shape} and {c.shape}")
+    lam = float(np.sqrt(np.max(np.sum((v - c) ** 2, axis=1))))
+    if not (math.isfinite(lam) and lam > 0):
+        raise ValueError(f"the object's largest centre-of-mass-to-vertex distance must be > 0, got {lam}")
+    return lam
 
 
 def _vec(x, name: str) -> np.ndarray:
