@@ -41,7 +41,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from ncgrasp.experiments.campaign.rows import OUTCOMES
-from ncgrasp.experiments.campaign.specs import DEFAULT_OBJECTS, PLANNERS, TrialSpec, make_specs
+from ncgrasp.experiments.campaign.specs import DEFAULT_OBJECTS, KNOWN_PLANNERS, PLANNERS, TrialSpec, make_specs
 from ncgrasp.experiments.errors import UsageError, check_output_dir, check_seed, make_output_dir, seed_arg
 
 #: The trial function of a real campaign (see ncgrasp.experiments.campaign.rows).
@@ -122,8 +122,8 @@ def validate_config(cfg: CampaignConfig) -> None:
             if o not in known:
                 raise UsageError(f"unknown object {o!r}; choose from {', '.join(known)}")
     for p in cfg.planners:
-        if p not in PLANNERS:
-            raise UsageError(f"unknown planner {p!r}; choose from {', '.join(PLANNERS)}")
+        if p not in KNOWN_PLANNERS:
+            raise UsageError(f"unknown planner {p!r}; choose from {', '.join(KNOWN_PLANNERS)}")
     if len(set(cfg.objects)) != len(cfg.objects) or len(set(cfg.planners)) != len(cfg.planners):
         raise UsageError("objects and planners must not repeat")
     for o in cfg.objects:

@@ -38,7 +38,7 @@ from ncgrasp.station.perception.config import Perception  # the scenario's perce
 #: the file holding every default value
 DEFAULT_SCENARIO_PATH = Path(__file__).with_name("scenarios") / "default.yaml"
 
-KNOWN_PLANNERS = ("nc", "random")
+KNOWN_PLANNERS = ("nc", "random", "random_topk")   # random_topk: the equal-budget random baseline
 
 
 #: Plausible ranges, dotted key -> (low, high, low_open): a value outside one is

@@ -217,7 +217,9 @@ def _brute_force_picks(planner, seed: int, n: int):
 def test_nc_proposes_each_points_first_admissible_try(name):
     """The lazy, round-by-round checks pick what checking all tries would: the first admissible
     try of each edge point (draw order), and no candidate where none is admissible."""
-    planner = make_planner("nc", resolve_object(name))
+    from ncgrasp.planning.grasp.nc_planner import NCParams
+
+    planner = make_planner("nc", resolve_object(name), nc=NCParams(selection="first"))
     pick, X_all = _brute_force_picks(planner, seed=11, n=48)
     batch = planner.propose(np.random.default_rng(11), 48)
     np.testing.assert_array_equal(batch.no_placement, pick < 0)

@@ -24,8 +24,10 @@ import numpy as np
 
 import ncgrasp.models.objects
 
-#: The two grasp planners the campaign compares (Table II's columns).
+#: The two grasp planners the campaign compares by default (Table II's columns).
 PLANNERS: tuple[str, ...] = ("nc", "random")
+#: Every planner a campaign may run: also the equal-budget random baseline (sensitivity runs).
+KNOWN_PLANNERS: tuple[str, ...] = ("nc", "random", "random_topk")
 
 #: Default objects of the campaign (the paper's Table II objects).
 DEFAULT_OBJECTS: tuple[str, ...] = tuple(ncgrasp.models.objects.paper_names())

@@ -34,7 +34,8 @@ from ncgrasp.planning.grasp.sampler import PlannerParams
 __all__ = ["PLANNERS", "DEFAULT_N_GRASPS", "DEFAULT_SEED", "ResolvedObject", "resolve_object",
            "make_planner", "cache_dir", "cache_key", "get_or_build"]
 
-PLANNERS = ("nc", "random")
+#: planner names: the paper's two, and the equal-budget random baseline (top n of K x n random grasps)
+PLANNERS = ("nc", "random", "random_topk")
 #: grasps per cached database
 DEFAULT_N_GRASPS = 100
 #: seed of cached databases
@@ -87,16 +88,22 @@ def resolve_object(object_or_mesh: str | os.PathLike, scale: float = 1.0) -> Res
     return ResolvedObject(path.stem, mesh, np.asarray(mesh.center_mass, dtype=float), path)
 
 
-def make_planner(planner: str, obj: ResolvedObject, params: PlannerParams | None = None):
-    """The sampler of a planner name for an object."""
+def make_planner(planner: str, obj: ResolvedObject, params: PlannerParams | None = None, nc=None):
+    """The sampler of a planner name for an object (``nc``: NCParams of the NC planner)."""
     if planner == "nc":
         from ncgrasp.planning.grasp.nc_planner import NCPlanner
 
-        return NCPlanner(obj.mesh, params=params, com=obj.com)
+        return NCPlanner(obj.mesh, params=params, com=obj.com, nc=nc)
+    if nc is not None:
+        raise ValueError(f"NC parameters given for the {planner!r} planner")
     if planner == "random":
         from ncgrasp.planning.grasp.random_planner import RandomPlanner
 
         return RandomPlanner(obj.mesh, params=params, com=obj.com)
+    if planner == "random_topk":
+        from ncgrasp.planning.grasp.random_planner import RandomTopKPlanner
+
+        return RandomTopKPlanner(obj.mesh, params=params, com=obj.com)
     raise ValueError(f"unknown planner {planner!r} (choose from {', '.join(PLANNERS)})")
 
 
@@ -134,11 +141,11 @@ def cache_key(mesh_sha: str, planner: str, params: PlannerParams, n_grasps: int,
 
 
 def build(obj: ResolvedObject, planner: str, params: PlannerParams | None = None,
-          n_grasps: int = DEFAULT_N_GRASPS, seed: int = DEFAULT_SEED) -> GraspDatabase:
+          n_grasps: int = DEFAULT_N_GRASPS, seed: int = DEFAULT_SEED, nc=None) -> GraspDatabase:
     """Plan and return a database (not cached). On a mesh where the planner cannot
     run (NC on a convex object) the database is empty and its status says why."""
     params = params if params is not None else PlannerParams()
-    sampler = make_planner(planner, obj, params)
+    sampler = make_planner(planner, obj, params, nc=nc)
     result = sampler.plan(n_grasps, seed)
     return GraspDatabase.from_plan(result, sampler, seed, obj.name, sampler.obj.sha256)
 

@@ -33,6 +33,7 @@ from typing import Callable
 import numpy as np
 
 from ncgrasp.planning.metric.quality import QualityResult, QualityStatus
+from ncgrasp.planning.grasp.selection import SelectionRecord
 from ncgrasp.models.fileio import write_atomic
 
 __all__ = ["SCHEMA_VERSION", "DatabaseError", "Metric", "ContactRecord", "GraspRecord",
@@ -68,7 +69,8 @@ _METRIC_KEYS: dict = {
 
 #: each planner's own ranking: Ferrari–Canny L1 in the planner's metric, ties by V_GWS
 PLANNER_RANKING = {"nc": (Metric.NC_EPSILON_L1, Metric.NC_VOLUME),
-                   "random": (Metric.STANDARD_EPSILON_L1, Metric.STANDARD_VOLUME)}
+                   "random": (Metric.STANDARD_EPSILON_L1, Metric.STANDARD_VOLUME),
+                   "random_topk": (Metric.NC_EPSILON_L1, Metric.NC_VOLUME)}   # it selects by the NC key
 
 
 def metric_value(grasp: "GraspRecord", metric: Metric) -> float:
@@ -99,9 +101,10 @@ class GraspRecord:
     kappa: np.ndarray
     standard: QualityResult
     expanded: QualityResult
+    selection: SelectionRecord | None = None
 
     def to_dict(self) -> dict:
-        return {
+        d = {
             "id": self.id, "candidate": self.candidate,
             "X_OH": self.X_OH.tolist(), "q_open": self.q_open.tolist(), "q_hand": self.q_hand.tolist(),
             "contacts": [{"finger": c.finger, "flange": c.flange, "p_OC": c.p_OC.tolist(),
@@ -109,6 +112,9 @@ class GraspRecord:
             "kappa": self.kappa.tolist(),
             "standard": self.standard.to_dict(), "expanded": self.expanded.to_dict(),
         }
+        if self.selection is not None:   # best-of-K grasps only: others are stored as before
+            d["selection"] = self.selection.to_dict()
+        return d
 
 
 @dataclass(frozen=True)
@@ -170,6 +176,15 @@ def _quality(d, where: str) -> QualityResult:
         raise DatabaseError(f"{where}: bad quality record ({exc})") from None
 
 
+def _selection(d, where: str) -> SelectionRecord | None:
+    if d is None:
+        return None
+    try:
+        return SelectionRecord.from_dict(d)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise DatabaseError(f"{where}: bad selection record ({exc})") from None
+
+
 def _grasp(d: dict, n_q: int, where: str) -> GraspRecord:
     contacts = []
     raw = _req(d, "contacts", where)
@@ -187,7 +202,8 @@ def _grasp(d: dict, n_q: int, where: str) -> GraspRecord:
                        q_hand=_arr(_req(d, "q_hand", where), (n_q,), where + ".q_hand"),
                        contacts=tuple(contacts), kappa=kappa,
                        standard=_quality(_req(d, "standard", where), where + ".standard"),
-                       expanded=_quality(_req(d, "expanded", where), where + ".expanded"))
+                       expanded=_quality(_req(d, "expanded", where), where + ".expanded"),
+                       selection=_selection(d.get("selection"), where + ".selection"))
 
 
 @dataclass(frozen=True)
@@ -304,7 +320,8 @@ class GraspDatabase:
                 q_hand=np.asarray(g.q, float),
                 contacts=tuple(ContactRecord(c.finger, c.flange, np.asarray(c.p_OC, float), np.asarray(c.n_O, float))
                                for c in g.contacts),
-                kappa=np.asarray(g.kappa, float), standard=g.quality.standard, expanded=g.quality.expanded))
+                kappa=np.asarray(g.kappa, float), standard=g.quality.standard, expanded=g.quality.expanded,
+                selection=g.selection))
         pp = sampler.params.to_dict()
         pp.pop("metric")
         metric = sampler.metric_config()   # the metric actually used, λ included
@@ -316,7 +333,9 @@ class GraspDatabase:
             stats={"n_candidates": result.n_candidates, "n_open_penetrating": result.n_open_penetrating,
                    "n_not_three_fingers": result.n_not_three_fingers,
                    "n_no_placement": result.n_no_placement,
-                   "n_kappa_failed": result.n_kappa_failed, "time_s": result.time_s,
+                   "n_kappa_failed": result.n_kappa_failed,
+                   "n_configurations": result.n_configurations, "n_evaluated": result.n_evaluated,
+                   "time_s": result.time_s,
                    "time_generate_s": result.time_generate_s, "time_propose_s": result.time_propose_s,
                    "time_evaluate_s": result.time_evaluate_s,
                    "message": result.message})

@@ -52,6 +52,7 @@ from ncgrasp.planning.metric import curvature
 from ncgrasp.planning.grasp.closing import HandContact, open_hand_clearance
 from ncgrasp.planning.grasp.hand import rotation_about_axes
 from ncgrasp.planning.grasp.sampler import CandidateBatch, GraspSampler, PlannerParams
+from ncgrasp.planning.grasp.selection import SELECTIONS
 
 __all__ = ["NCParams", "NCPlanner", "plan"]
 
@@ -66,12 +67,15 @@ class NCParams:
     roll_jitter : float — largest roll of the touch line off the edge direction (rad); per edge it is
         further bounded so the line's ends stay within half the penetration tolerance
     max_tilt : float — largest fingertip tilt β (rad); β is drawn in [b/2, 90° − b/2] ∩ [0, max_tilt]
-    placement_tries : int — finger-1 placements drawn and checked per edge point
+    placement_tries : int — K, the finger-1 configurations drawn per edge point
     edge_weighting : "length" or "adaptive" — how edges are picked: uniformly by length (the
         paper's rule), or by length times the edge's estimated chance that an edge point gets an
         admissible placement, learnt during the run (see :class:`EdgeStats`)
     prior_points : float > 0 — "adaptive": weight of the prior (the run's overall rate) in each
         edge's estimate, in edge points
+    selection : "best" or "first" — per edge point, keep the best of its K configurations by the
+        NC ranking key (every admissible one closed and scored; the paper's selection, K >= 8), or
+        the first admissible one in draw order (closed alone; the planner before best-of-K)
     """
 
     concave_angle: float = curvature.DEFAULT_CONCAVE_ANGLE
@@ -80,6 +84,7 @@ class NCParams:
     placement_tries: int = 16
     edge_weighting: str = "adaptive"
     prior_points: float = 2.0
+    selection: str = "best"
 
     def __post_init__(self):
         if not (np.isfinite(self.concave_angle) and self.concave_angle >= 0):
@@ -94,6 +99,11 @@ class NCParams:
             raise ValueError(f"edge_weighting must be 'length' or 'adaptive', got {self.edge_weighting!r}")
         if not (np.isfinite(self.prior_points) and self.prior_points > 0):
             raise ValueError(f"prior_points must be > 0, got {self.prior_points!r}")
+        if self.selection not in SELECTIONS:
+            raise ValueError(f"selection must be one of {', '.join(SELECTIONS)}, got {self.selection!r}")
+        if self.selection == "best" and self.placement_tries < 8:
+            raise ValueError(f"selection='best' samples K >= 8 configurations per point, got "
+                             f"placement_tries={self.placement_tries}")
 
 
 class EdgeStats:
@@ -181,6 +191,7 @@ class NCPlanner(GraspSampler):
         return {"concave_angle": self.nc.concave_angle, "roll_jitter": self.nc.roll_jitter,
                 "max_tilt": self.nc.max_tilt, "placement_tries": self.nc.placement_tries,
                 "edge_weighting": self.nc.edge_weighting, "prior_points": self.nc.prior_points,
+                "selection": self.nc.selection,
                 "n_concave_edges": len(self.edges),
                 "touch_flange": self._flange}
 
@@ -332,6 +343,8 @@ class NCPlanner(GraspSampler):
         p_OE, e_idx = self.edges.sample(rng, n, weights=weights)
         K = int(self.nc.placement_tries)
         X_OH, q_open = self.placement_tries(rng, p_OE, e_idx)
+        if self.nc.selection == "best":
+            return self._propose_all(stats, p_OE, e_idx, X_OH, q_open)
         X_OH, q_open = X_OH.reshape(n, K, 4, 4), q_open.reshape(n, K, -1)
         # each point's candidate is its first admissible try (draw order); tries are checked in
         # rounds of _ROUND per point and a point stops at its first admissible one
@@ -354,6 +367,26 @@ class NCPlanner(GraspSampler):
                       for b in range(n))
         return CandidateBatch(X_OH=X_OH[rows, sel], q_open=q_open[rows, sel], close=(1, 2), fixed=fixed,
                               skip_clearance_finger=0, no_placement=none)
+
+
+    def _propose_all(self, stats: EdgeStats, p_OE, e_idx, X_OH, q_open) -> CandidateBatch:
+        """Best-of-K: every admissible try of every point, grouped by point (rows in draw order).
+
+        A point without an admissible try keeps one row (its first try) flagged ``no_placement``.
+        """
+        n, K = len(p_OE), int(self.nc.placement_tries)
+        ok = self.admissible(X_OH, q_open).reshape(n, K)
+        found = ok.any(axis=1)
+        stats.record(e_idx, found)
+        ok[~found, 0] = True                      # the placeholder row of a point without placement
+        point, tries = np.nonzero(ok)             # row-major: by point, then draw order
+        rows = point * K + tries
+        n_O = self.edges.normals[e_idx]
+        fixed = tuple(HandContact(0, self._flange, p_OE[i].copy(), n_O[i].copy(), 0.0) if found[i] else None
+                      for i in point)
+        return CandidateBatch(X_OH=X_OH[rows], q_open=q_open[rows], close=(1, 2), fixed=fixed,
+                              skip_clearance_finger=0, no_placement=~found[point], group=point,
+                              tries=tries, n_tries=K)
 
 
 def plan(mesh, n_grasps: int, seed: int, params: PlannerParams | None = None, hand=None,

@@ -7,17 +7,23 @@ standoff of the palm from the object's extent along the approach.  All three
 fingers close from the open pre-shape (:mod:`ncgrasp.planning.grasp.closing`); poses where
 all three fingers touch are kept and evaluated exactly like the NC planner's
 (:class:`ncgrasp.planning.grasp.sampler.GraspSampler`).
+
+:class:`RandomTopKPlanner` ("random_topk") is the equal-budget variant: the
+best n of K × n such grasps by the NC ranking key, K the NC planner's
+configurations per point.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from ncgrasp.planning.grasp.hand import rotation_about_axes
-from ncgrasp.planning.grasp.sampler import CandidateBatch, GraspSampler, PlannerParams
+from ncgrasp.planning.metric.quality import evaluate, ranking_hull
+from ncgrasp.planning.grasp.sampler import CandidateBatch, GraspSampler, PlannerParams, PlanStatus
 
-__all__ = ["RandomParams", "RandomPlanner", "plan"]
+__all__ = ["RandomParams", "RandomPlanner", "RandomTopKPlanner", "plan"]
 
 
 @dataclass(frozen=True)
@@ -86,3 +92,77 @@ def plan(mesh, n_grasps: int, seed: int, params: PlannerParams | None = None, ha
          rand: RandomParams | None = None, com=None):
     """Plan ``n_grasps`` random-planner grasps on a mesh: -> :class:`ncgrasp.planning.grasp.sampler.PlanResult`."""
     return RandomPlanner(mesh, hand=hand, params=params, com=com, rand=rand).plan(n_grasps, seed)
+
+
+class RandomTopKPlanner(RandomPlanner):
+    """The equal-budget random baseline: the best n of ``budget`` × n random-planner grasps.
+
+    The random planner spends one closing and one evaluation per stored grasp, the NC
+    planner with best-of-K selection up to K of each.  This variant gives the random
+    planner a selection effort of the same size, so that an NC advantage can be told
+    apart from selection effort: it plans ``budget · n`` grasps exactly as
+    :class:`RandomPlanner` does (same stream of candidates for the same seed), scores
+    each by the NC ranking key (NC Ferrari–Canny L1 ε, then NC V_GWS — what the NC
+    planner selects by, ties in candidate order) and keeps the best n, fully evaluated
+    and stored in candidate order.  Grasps whose κ fails are not scored.
+
+    Parameters
+    ----------
+    budget : int >= 1 — the selection factor; default the NC planner's K
+    """
+
+    name = "random_topk"
+
+    #: grasps whose κ is computed per call (bounds the section walks' memory)
+    _KAPPA_CHUNK = 100
+
+    def __init__(self, mesh, hand=None, params: PlannerParams | None = None, com=None,
+                 rand: RandomParams | None = None, budget: int | None = None):
+        super().__init__(mesh, hand, params, com, rand)
+        if budget is None:
+            from ncgrasp.planning.grasp.nc_planner import NCParams
+
+            budget = NCParams().placement_tries
+        if int(budget) != budget or budget < 1:
+            raise ValueError(f"budget must be an integer >= 1, got {budget!r}")
+        self.budget = int(budget)
+
+    def planner_config(self) -> dict:
+        return {**super().planner_config(), "budget": self.budget, "selection": "top_n_by_nc_key"}
+
+    def plan(self, n_grasps: int, seed: int, evaluate_quality: bool = True):
+        if int(n_grasps) != n_grasps or n_grasps < 1:
+            raise ValueError(f"n_grasps must be an integer >= 1, got {n_grasps!r}")
+        t0 = time.perf_counter()
+        pool = super().plan(self.budget * int(n_grasps), seed, evaluate_quality=False)
+        pool.planner, pool.n_requested = self.name, int(n_grasps)
+        if not evaluate_quality:          # generation timing only: no metric to select by
+            pool.grasps = pool.grasps[:n_grasps]
+            return pool
+        te = time.perf_counter()
+        scored = []                       # (key, index in pool, kappa, hull)
+        for c0 in range(0, len(pool.grasps), self._KAPPA_CHUNK):
+            chunk = pool.grasps[c0:c0 + self._KAPPA_CHUNK]
+            tk = time.perf_counter()
+            kappas, ok = self.unique_contact_kappa([g.contacts for g in chunk])
+            pool.time_kappa_s += time.perf_counter() - tk
+            for a, (g, kappa, good) in enumerate(zip(chunk, kappas, ok)):
+                if not good:
+                    pool.n_kappa_failed += 1
+                    continue
+                hull = ranking_hull(self.quality_grasp(g.contacts, kappa), self.metric)
+                scored.append((hull.key(), c0 + a, kappa, hull))
+        pool.n_evaluated = len(scored)
+        top = sorted(sorted(scored, key=lambda s: s[1]), key=lambda s: s[0], reverse=True)[:n_grasps]
+        grasps = []
+        for _, i, kappa, hull in sorted(top, key=lambda s: s[1]):   # stored in candidate order
+            g = pool.grasps[i]
+            q = evaluate(self.quality_grasp(g.contacts, kappa), self.metric, ranking=hull)
+            grasps.append(replace(g, kappa=np.asarray(kappa), quality=q))
+        pool.grasps = grasps
+        if len(grasps) < n_grasps and pool.status is PlanStatus.COMPLETE:
+            pool.status = PlanStatus.CANDIDATE_LIMIT
+            pool.message = f"{self.name}: only {len(grasps)} of {n_grasps} grasps could be scored"
+        pool.time_evaluate_s = time.perf_counter() - te
+        pool.time_s = time.perf_counter() - t0
+        return pool

@@ -28,8 +28,9 @@ from ncgrasp.planning.metric import curvature, friction
 from ncgrasp.planning.grasp.closing import (ClosingParams, ClosingStatus, ObjectGeometry,
                               close_fingers, prepare_object)
 from ncgrasp.planning.grasp.hand import HandModel, load_hand_model
-from ncgrasp.planning.metric.quality import (TORQUE_SCALE_RULE, Contact, Grasp, GraspQuality, MetricParams,
-                                             evaluate, object_torque_scale)
+from ncgrasp.planning.metric.quality import (TORQUE_SCALE_RULE, Contact, Grasp, GraspQuality, MetricParams, evaluate,
+                              object_torque_scale)
+from ncgrasp.planning.grasp.selection import SelectionRecord, best_index, screened_best
 
 __all__ = ["PlannerParams", "PlanStatus", "CandidateBatch", "PlannedGrasp", "PlanResult",
            "GraspSampler", "contact_directions"]
@@ -103,6 +104,12 @@ class CandidateBatch:
         penetrating (counted as open-hand penetrations, not closed)
     no_placement : (b,) bool or None — candidates for which the proposer found
         no admissible pose (counted in ``n_no_placement``, not closed)
+    group : (b,) int or None — best-of-K: rows with the same (non-decreasing) group id are
+        alternative configurations of ONE grasp, and the sampler keeps the best one by the
+        NC ranking key (:mod:`ncgrasp.planning.grasp.selection`); None: every row is a grasp of its own
+    tries : (b,) int or None — with ``group``: each row's index among its group's sampled
+        configurations (draw order)
+    n_tries : int — with ``group``: configurations sampled per group (K)
     """
 
     X_OH: np.ndarray
@@ -112,6 +119,9 @@ class CandidateBatch:
     skip_clearance_finger: int | None = None
     rejected: np.ndarray | None = None
     no_placement: np.ndarray | None = None
+    group: np.ndarray | None = None
+    tries: np.ndarray | None = None
+    n_tries: int = 1
 
 
 @dataclass(frozen=True)
@@ -126,7 +136,8 @@ class PlannedGrasp:
     contacts : tuple of 3 HandContact — one per finger (its most distal touching flange)
     kappa : (3, m) — κ along the m pyramid-edge directions at each contact (1/m)
     quality : GraspQuality — standard and expanded (NC) metrics
-    candidate : int — index of the candidate in the seed's stream
+    candidate : int — index of the candidate in the seed's stream (best-of-K: of its group)
+    selection : SelectionRecord or None — best-of-K: how it was chosen among its group
     """
 
     X_OH: np.ndarray
@@ -136,6 +147,7 @@ class PlannedGrasp:
     kappa: np.ndarray
     quality: GraspQuality
     candidate: int
+    selection: SelectionRecord | None = None
 
 
 @dataclass
@@ -151,6 +163,8 @@ class PlanResult:
     n_not_three_fingers: int = 0
     n_no_placement: int = 0          #: NC: edge points none of whose finger-1 placements was admissible
     n_kappa_failed: int = 0          #: valid closings dropped because mesh_kappa raised
+    n_configurations: int = 0        #: best-of-K: configurations closed (candidates count groups)
+    n_evaluated: int = 0             #: best-of-K: configurations scored (three contacts and κ)
     time_s: float = 0.0
     time_generate_s: float = 0.0     #: proposing + closing + contact extraction
     time_propose_s: float = 0.0      #: the part of time_generate_s spent in propose()
@@ -268,11 +282,60 @@ class GraspSampler(abc.ABC):
         cs = [c for contacts in grasps for c in contacts]
         if not cs:
             return np.zeros((len(grasps), 0, m)), np.ones(len(grasps), dtype=bool)
-        dirs = np.array([contact_directions(c.n_O, m)[1] for c in cs])
+        dirs = np.array([self._directions(c.n_O)[1] for c in cs])
         kappa, ok = curvature.mesh_kappa_batch(self.mesh, np.array([c.p_OC for c in cs]),
                                                np.array([c.n_O for c in cs]), dirs, h=self.params.kappa_h)
         k = len(cs) // len(grasps)
         return kappa.reshape(len(grasps), k, m), ok.reshape(len(grasps), k).all(axis=1)
+
+    #: contact_directions results per normal (pure function of the normal; bounded cache)
+    _DIRECTIONS_MAX = 20_000
+
+    def _directions(self, normal: np.ndarray) -> tuple:
+        """:func:`contact_directions` of a normal for this metric's edges, memoized on its exact value."""
+        cache = self.__dict__.setdefault("_directions_cache", {})
+        key = np.asarray(normal, dtype=float).tobytes()
+        hit = cache.get(key)
+        if hit is None:
+            if len(cache) >= self._DIRECTIONS_MAX:
+                cache.clear()
+            hit = cache[key] = contact_directions(normal, self.metric.edges)
+        return hit
+
+    def unique_contact_kappa(self, grasps) -> tuple:
+        """:meth:`contact_kappa` with every distinct contact computed once.
+
+        Best-of-K configurations of one edge point share finger 1's contact; κ of a contact
+        depends on nothing else, so each distinct (point, normal) is walked once.
+
+        Returns
+        -------
+        kappa : list of g (k, m) arrays; ok : (g,) bool
+        """
+        m = self.metric.edges
+        index, uniq, rows = {}, [], []
+        for contacts in grasps:
+            r = []
+            for c in contacts:
+                key = (np.asarray(c.p_OC, float).tobytes(), np.asarray(c.n_O, float).tobytes())
+                if key not in index:
+                    index[key] = len(uniq)
+                    uniq.append(c)
+                r.append(index[key])
+            rows.append(r)
+        if not uniq:
+            return [np.zeros((0, m)) for _ in grasps], np.ones(len(grasps), dtype=bool)
+        kappa, ok = self.contact_kappa([(c,) for c in uniq])
+        kappa, ok = kappa[:, 0], ok
+        return [kappa[r] for r in rows], np.array([bool(ok[r].all()) for r in rows], dtype=bool)
+
+    def quality_grasp(self, contacts, kappa: np.ndarray) -> Grasp:
+        """The metric's :class:`ncgrasp.planning.metric.quality.Grasp` of hand contacts with κ (k, m)."""
+        qc = []
+        for c, k in zip(contacts, kappa):
+            u, _ = self._directions(c.n_O)
+            qc.append(Contact(point=c.p_OC, normal=c.n_O, tangent=u, curvature=k))
+        return Grasp(tuple(qc), com=self.com)
 
     def evaluate_contacts(self, contacts, kappa: np.ndarray | None = None) -> tuple:
         """κ at each contact and both metrics: -> (kappa (k, m), GraspQuality).
@@ -281,18 +344,91 @@ class GraspSampler(abc.ABC):
         (:meth:`contact_kappa`); otherwise it is computed here (raises ValueError
         where a contact has no mesh section).
         """
-        m = self.metric.edges
         if kappa is None:
             kappa, ok = self.contact_kappa([tuple(contacts)])
             if not ok[0]:
                 raise ValueError("mesh_kappa: the section plane does not cut the mesh near a contact")
             kappa = kappa[0]
-        qc = []
-        for c, k in zip(contacts, kappa):
-            u, _ = contact_directions(c.n_O, m)
-            qc.append(Contact(point=c.p_OC, normal=c.n_O, tangent=u, curvature=k))
-        quality = evaluate(Grasp(tuple(qc), com=self.com), self.metric)
+        quality = evaluate(self.quality_grasp(contacts, kappa), self.metric)
         return np.asarray(kappa), quality
+
+    #: best-of-K only: True scores every configuration with the full reference evaluation
+    #: (κ per configuration, both cones, both ε); the selected grasps are identical either way
+    reference_selection: bool = False
+
+    def _score(self, groups: list, evaluate_quality: bool, result: PlanResult) -> list:
+        """Score the valid configurations of several groups: -> per group [(key, member, kappa, extra)].
+
+        Fast path: κ of all distinct contacts of all the groups in one call, and per
+        configuration the NC cone's L1 hull only (``extra``: the ranking key's
+        :class:`ncgrasp.planning.metric.quality.ConeHull`); reference path: κ and the full
+        :func:`ncgrasp.planning.metric.quality.evaluate` per configuration (``extra``: its GraspQuality).
+        Configurations whose κ fails are dropped (counted in ``n_kappa_failed``).
+        """
+        if not evaluate_quality:   # generation timing only: no metric, keep the first (draw order)
+            m = self.metric.edges
+            return [[((0.0, 0.0), mem[0], np.zeros((len(mem[0][2]), m)), None)] for mem in groups]
+        out = []
+        if self.reference_selection:
+            for members in groups:
+                scored = []
+                for mem in members:
+                    try:
+                        kappa, q = self.evaluate_contacts(mem[2])
+                    except ValueError:
+                        result.n_kappa_failed += 1
+                        continue
+                    scored.append(((q.expanded.ferrari_canny_l1, q.expanded.gws_volume), mem, kappa, q))
+                out.append(scored)
+            return out
+        tk = time.perf_counter()
+        flat = [mem for members in groups for mem in members]
+        kappas, ok = self.unique_contact_kappa([mem[2] for mem in flat])
+        result.time_kappa_s += time.perf_counter() - tk
+        i = 0
+        for members in groups:
+            good = [(mem, kappas[i + a]) for a, mem in enumerate(members) if ok[i + a]]
+            result.n_kappa_failed += len(members) - len(good)
+            i += len(members)
+            if not good:
+                out.append([])
+                continue
+            grasps = [self.quality_grasp(mem[2], kappa) for mem, kappa in good]
+            best, keys, hull = screened_best(grasps, self.metric)
+            out.append([(key, mem, kappa, hull if a == best else grasps[a])
+                        for a, (key, (mem, kappa)) in enumerate(zip(keys, good))])
+        return out
+
+    def _select_groups(self, batch: CandidateBatch, valid: list, base: int, result: PlanResult,
+                       n_grasps: int, evaluate_quality: bool) -> None:
+        """Best-of-K: keep the best scored configuration of each group, in group order."""
+        groups: dict = {}
+        for mem in valid:
+            groups.setdefault(int(batch.group[mem[0]]), []).append(mem)
+        closed = np.ones(len(batch.group), dtype=bool) if batch.no_placement is None else ~np.asarray(batch.no_placement)
+        admissible = np.bincount(batch.group[closed], minlength=int(batch.group[-1]) + 1)
+        order = sorted(groups)
+        i = 0
+        while i < len(order) and len(result.grasps) < n_grasps:
+            chunk = order[i:i + n_grasps - len(result.grasps)]   # as many groups as grasps still needed
+            i += len(chunk)
+            for g, scored in zip(chunk, self._score([groups[g] for g in chunk], evaluate_quality, result)):
+                if not scored:
+                    continue
+                result.n_evaluated += len(scored)
+                keys = [k for k, _, _, _ in scored]
+                j = best_index([k for k in keys if k is not None])
+                j = [a for a, k in enumerate(keys) if k is not None][j]
+                _, (b, r, contacts), kappa, extra = scored[j]
+                quality, record = None, None
+                if evaluate_quality:
+                    quality = extra if self.reference_selection else evaluate(
+                        self.quality_grasp(contacts, kappa), self.metric, ranking=extra)
+                    tries = [int(batch.tries[mem[0]]) for _, mem, _, _ in scored]
+                    record = SelectionRecord.from_keys(keys, tries, batch.n_tries, int(admissible[g]), j)
+                result.grasps.append(PlannedGrasp(X_OH=batch.X_OH[b].copy(), q_open=batch.q_open[b].copy(),
+                                                  q=r.q.copy(), contacts=contacts, kappa=np.asarray(kappa),
+                                                  quality=quality, candidate=base + g, selection=record))
 
     def plan(self, n_grasps: int, seed: int, evaluate_quality: bool = True) -> PlanResult:
         """Sample until ``n_grasps`` valid three-finger grasps (or a budget runs out).
@@ -332,7 +468,10 @@ class GraspSampler(abc.ABC):
             valid = self._close_batch(batch, result)
             result.time_generate_s += time.perf_counter() - tg
             te = time.perf_counter()
-            self._keep_valid(valid, batch, base, n_grasps, evaluate_quality, result)
+            if batch.group is not None:   # best-of-K: one grasp per group
+                self._select_groups(batch, valid, base, result, n_grasps, evaluate_quality)
+            else:
+                self._keep_valid(valid, batch, base, n_grasps, evaluate_quality, result)
             result.time_evaluate_s += time.perf_counter() - te
         result.time_s = time.perf_counter() - t0
         if result.status is not PlanStatus.COMPLETE and not result.message:
@@ -378,7 +517,8 @@ class GraspSampler(abc.ABC):
                                                 skip_clearance_finger=batch.skip_clearance_finger,
                                                 required_fingers=batch.close)):
                 closed[b] = r
-        result.n_candidates += n_b
+        result.n_candidates += n_b if batch.group is None else int(batch.group[-1]) + 1
+        result.n_configurations += len(kept) if batch.group is not None else 0
         valid = []
         for b, r in enumerate(closed):
             if unplaced[b] and not penetrating[b]:   # counted in n_no_placement, not closed

@@ -265,29 +265,107 @@ def contact_sets(grasp: Grasp, params: MetricParams, expanded: bool):
     return vertex_sets, faces
 
 
-def _evaluate_one(grasp: Grasp, params: MetricParams, expanded: bool) -> QualityResult:
+@dataclass(frozen=True)
+class ConeHull:
+    """The L1 hull of one grasp under one cone, with what finishing its evaluation needs.
+
+    Made by :func:`ranking_hull`; :func:`evaluate` accepts it (``ranking=``) and then
+    does not recompute it, so a screened and a plain evaluation give identical results.
+
+    Attributes
+    ----------
+    expanded : bool — the cone it was built for (False when no edge of the grasp grows,
+        where the NC cone is the standard one)
+    vertex_sets, faces : the per-contact wrench sets and face lattices (:func:`contact_sets`)
+    l1 : wrench_space.HullMetrics or None — None when the grasp has fewer than two contacts
+    """
+
+    expanded: bool
+    vertex_sets: list
+    faces: list
+    l1: wrench_space.HullMetrics | None
+
+    def key(self) -> tuple[float, float]:
+        """(NC Ferrari–Canny L1 ε, NC V_GWS): exactly ``evaluate(...).expanded``'s two values."""
+        r = _finish(self, None)
+        return r.ferrari_canny_l1, r.gws_volume
+
+
+def _hull(grasp: Grasp, params: MetricParams, expanded: bool, with_normals: bool = False,
+          sets=None) -> ConeHull:
     if len(grasp.contacts) < 2:
-        return _zero(QualityStatus.TOO_FEW_CONTACTS)
-    vertex_sets, faces = contact_sets(grasp, params, expanded)
+        return ConeHull(expanded, [], [], None)
+    vertex_sets, faces = contact_sets(grasp, params, expanded) if sets is None else sets
     union = np.vstack([v[1:] for v in vertex_sets])
-    l1 = wrench_space.l1_metrics(union)
+    return ConeHull(expanded, vertex_sets, faces, wrench_space.l1_metrics(union, with_normals))
+
+
+def _finish(hull: ConeHull, linf) -> QualityResult:
+    """The QualityResult of a hull; ``linf`` computes the L∞ ε (None: report 0, for ranking keys only)."""
+    l1 = hull.l1
+    if l1 is None:
+        return _zero(QualityStatus.TOO_FEW_CONTACTS)
     if l1.status is QualityStatus.DEGENERATE:
         return _zero(QualityStatus.DEGENERATE)
     if l1.status is QualityStatus.NOT_FORCE_CLOSURE:
         return QualityResult(0.0, 0.0, l1.volume, False, QualityStatus.NOT_FORCE_CLOSURE)
-    eps_inf = wrench_space.linf_epsilon(vertex_sets, faces)
+    if linf is None:
+        return QualityResult(l1.epsilon, 0.0, l1.volume, True, QualityStatus.FORCE_CLOSURE)
+    eps_inf = linf(hull.vertex_sets, hull.faces)
     if eps_inf is None:  # cannot happen for a full-dimensional L1 hull; be explicit anyway
         return _zero(QualityStatus.DEGENERATE)
     return QualityResult(l1.epsilon, eps_inf, l1.volume, True, QualityStatus.FORCE_CLOSURE)
 
 
-def evaluate(grasp: Grasp, params: MetricParams | None = None) -> GraspQuality:
+def _evaluate_one(grasp: Grasp, params: MetricParams, expanded: bool, hull: ConeHull | None = None) -> QualityResult:
+    if hull is None:
+        hull = _hull(grasp, params, expanded)
+    return _finish(hull, wrench_space.linf_epsilon)
+
+
+def ranking_hull(grasp: Grasp, params: MetricParams | None = None) -> ConeHull:
+    """The NC (expanded) cone's L1 hull of a grasp: the NC metric's ε_L1 and V_GWS, and no more.
+
+    The cheap first stage of an evaluation (one qhull call, no L∞ facet enumeration, no
+    standard cone): what best-of-K selection ranks by (``.key()``).  Finish the chosen
+    grasp with ``evaluate(grasp, params, ranking=hull)``, which reuses it.  When no edge
+    of the grasp grows, the NC cone is the standard one and the hull is built for it,
+    exactly as :func:`evaluate` does.
+    """
+    params = MetricParams() if params is None else params
+    if not isinstance(grasp, Grasp):
+        raise TypeError(f"expected a Grasp, got {type(grasp).__name__}")
+    return _hull(grasp, params, _expands(grasp, params))
+
+
+def ranking_sets(grasp: Grasp, params: MetricParams) -> tuple:
+    """The per-contact wrench sets of :func:`ranking_hull`'s cone, before any hull:
+    -> (expanded, vertex_sets, faces); the union of ``v[1:]`` is what the hull is built on."""
+    if not isinstance(grasp, Grasp):
+        raise TypeError(f"expected a Grasp, got {type(grasp).__name__}")
+    expanded = _expands(grasp, params)
+    if len(grasp.contacts) < 2:
+        return expanded, [], []
+    vertex_sets, faces = contact_sets(grasp, params, expanded)
+    return expanded, vertex_sets, faces
+
+
+def ranking_hull_of_sets(grasp: Grasp, params: MetricParams, sets: tuple, with_normals: bool = False) -> ConeHull:
+    """:func:`ranking_hull` from :func:`ranking_sets`' output (identical result), optionally
+    keeping the hull's facet normals."""
+    expanded, vertex_sets, faces = sets
+    return _hull(grasp, params, expanded, with_normals, (vertex_sets, faces) if len(grasp.contacts) >= 2 else None)
+
+
+def evaluate(grasp: Grasp, params: MetricParams | None = None, ranking: ConeHull | None = None) -> GraspQuality:
     """Standard and expanded metrics of one grasp.
 
     Parameters
     ----------
     grasp : Grasp (2D or 3D contacts).
     params : MetricParams, default ``MetricParams()``.
+    ranking : ConeHull, optional — :func:`ranking_hull` of this grasp and params, already
+        computed; it is reused instead of recomputed (the results are identical).
 
     Returns
     -------
@@ -296,10 +374,14 @@ def evaluate(grasp: Grasp, params: MetricParams | None = None) -> GraspQuality:
     params = MetricParams() if params is None else params
     if not isinstance(grasp, Grasp):
         raise TypeError(f"expected a Grasp, got {type(grasp).__name__}")
-    standard = _evaluate_one(grasp, params, False)
-    if not _expands(grasp, params):
+    expands = _expands(grasp, params)
+    if ranking is not None and ranking.expanded != expands:
+        raise ValueError("ranking hull was built for another grasp or metric parameters")
+    if not expands:
+        standard = _evaluate_one(grasp, params, False, ranking)
         return GraspQuality(standard, standard)  # no edge grows: F^E is the standard cone
-    return GraspQuality(standard, _evaluate_one(grasp, params, True))
+    standard = _evaluate_one(grasp, params, False)
+    return GraspQuality(standard, _evaluate_one(grasp, params, True, ranking))
 
 
 def _expands(grasp: Grasp, params: MetricParams) -> bool:

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import enum
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -89,11 +89,16 @@ class QualityStatus(str, enum.Enum):
 
 @dataclass(frozen=True)
 class HullMetrics:
-    """Result of one L1 hull: status and values (see :mod:`ncgrasp.planning.metric.quality`)."""
+    """Result of one L1 hull: status and values (see :mod:`ncgrasp.planning.metric.quality`).
+
+    ``facet_normals`` (F, D), unit outward facet normals of the hull, only when asked for
+    (:func:`l1_metrics` ``with_normals=True``; best-of-K screening bounds other hulls with them).
+    """
 
     status: QualityStatus
     epsilon: float
     volume: float
+    facet_normals: np.ndarray | None = field(default=None, compare=False, repr=False)
 
 
 def _scale(points: np.ndarray) -> float:
@@ -109,10 +114,11 @@ def affine_rank(points: np.ndarray, tol: float) -> int:
     return int(np.sum(s > tol))
 
 
-def hull_offsets(points: np.ndarray) -> tuple[np.ndarray, float] | None:
+def hull_offsets(points: np.ndarray, with_normals: bool = False) -> tuple | None:
     """Facet offsets (distance of origin to each facet plane, positive inside) and volume.
 
-    Returns None if the hull is of lower dimension or qhull fails.
+    Returns None if the hull is of lower dimension or qhull fails; with ``with_normals``
+    also the unit outward facet normals (F, D) of the same hull (the offsets are unchanged).
     """
     from scipy.spatial import ConvexHull, QhullError  # imported on first use: fast package import
 
@@ -123,6 +129,8 @@ def hull_offsets(points: np.ndarray) -> tuple[np.ndarray, float] | None:
         hull = ConvexHull(points)
     except (QhullError, ValueError):
         return None
+    if with_normals:
+        return -hull.equations[:, -1], float(hull.volume), hull.equations[:, :-1]
     return -hull.equations[:, -1], float(hull.volume)
 
 
@@ -134,20 +142,35 @@ def epsilon_from_offsets(offsets: np.ndarray, scale: float) -> tuple[bool, float
     return False, 0.0
 
 
-def l1_metrics(wrenches: np.ndarray) -> HullMetrics:
+def l1_metrics(wrenches: np.ndarray, with_normals: bool = False) -> HullMetrics:
     """Ferrari-Canny L1 epsilon and V_GWS of the union of wrenches.
 
     Parameters
     ----------
     wrenches : (N, D) float, all edge wrenches of all contacts.
+    with_normals : bool — also keep the hull's facet normals (same values otherwise).
     """
-    res = hull_offsets(wrenches)
+    res = hull_offsets(wrenches, with_normals)
     if res is None:
         return HullMetrics(QualityStatus.DEGENERATE, 0.0, 0.0)
-    offsets, volume = res
+    offsets, volume = res[0], res[1]
     inside, eps = epsilon_from_offsets(offsets, _scale(wrenches))
     status = QualityStatus.FORCE_CLOSURE if inside else QualityStatus.NOT_FORCE_CLOSURE
-    return HullMetrics(status, eps, volume)
+    return HullMetrics(status, eps, volume, res[2] if with_normals else None)
+
+
+def support_bound(wrenches: np.ndarray, directions: np.ndarray) -> float:
+    """An upper bound on the Ferrari–Canny L1 ε of a wrench set, from its support function.
+
+    ε = min over unit c of h(c) = max_i c . w_i when the origin is inside the hull (and 0
+    otherwise), so ``min over the given directions of h`` bounds it from above; a bound
+    <= 0 proves the origin is not strictly inside.
+
+    Parameters
+    ----------
+    wrenches : (N, D) float; directions : (F, D) float, unit rows
+    """
+    return float(np.min(np.max(directions @ wrenches.T, axis=1)))
 
 
 # --------------------------------------------------------------------------
