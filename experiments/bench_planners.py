@@ -1,13 +1,17 @@
-"""``ncgrasp bench-planners``: NC vs random planner speed, measured side by side.
+"""``ncgrasp bench-planners``: the planners' speed, measured side by side.
 
-For each object the two planners run interleaved (NC, random, NC, random, ...)
-in one process, so both see the same machine load; reported are the median
-times to N valid three-finger grasps — generation only (sampling + closing +
-contacts) and total (with κ and both metrics) — and the ratio random / NC.
-The load average is printed so absolute times can be judged (this machine's
-2 cores are shared).
+For each object the planners run interleaved (NC best-of-K, NC first-admissible,
+random, NC best-of-K, ...) in one process, so all see the same machine load;
+reported are the median times to N valid three-finger grasps — generation only
+(sampling + closing + contacts) and total (with κ and both metrics) — and the
+ratios to the random planner.  With ``--reference`` the NC best-of-K planner
+also runs with the reference evaluation of every configuration (κ and the full
+two-cone evaluation each; the grasps are identical, checked here), which gives
+the fast evaluator's speed-up per scored configuration.  The load average is
+printed so absolute times can be judged (this machine's 2 cores are shared).
+Writes the table as ``OUT/bench-planners.md`` (:mod:`ncgrasp.experiments.results_md`).
 
-    ncgrasp bench-planners --grasps 100 --repeats 3 [--objects duck bottle doralogo]
+    ncgrasp bench-planners --grasps 100 --repeats 3 [--objects duck bottle doralogo] [--reference] [--out DIR]
 """
 from __future__ import annotations
 
@@ -20,6 +24,10 @@ import ncgrasp.models.objects
 from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_dir, seed_arg
 from ncgrasp.experiments.results_md import markdown_table, write_results
 
+#: the planner variants timed, in their interleaving order: (label, planner name, NCParams kwargs)
+VARIANTS = (("NC best", "nc", {"selection": "best"}), ("NC first", "nc", {"selection": "first"}),
+            ("random", "random", None))
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--grasps", type=int, default=100)
@@ -27,65 +35,92 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seed", type=seed_arg, default=0)
     parser.add_argument("--objects", nargs="+", default=ncgrasp.models.objects.paper_names())
     parser.add_argument("--no-evaluate", action="store_true", help="time generation only (skip κ and metrics)")
+    parser.add_argument("--reference", action="store_true",
+                        help="also time NC best-of-K with the reference evaluation of every configuration")
     parser.add_argument("--out", default="results/bench-planners", metavar="DIR",
                         help="output directory: bench-planners.md (default results/bench-planners)")
 
 
+def _same(a, b) -> bool:
+    return len(a.grasps) == len(b.grasps) and all(
+        x.candidate == y.candidate and x.quality == y.quality and np.array_equal(x.X_OH, y.X_OH)
+        and np.array_equal(x.kappa, y.kappa) for x, y in zip(a.grasps, b.grasps))
+
+
 def run(args: argparse.Namespace) -> int:
     from ncgrasp.planning.grasp.grasp_cache import make_planner, resolve_object
+    from ncgrasp.planning.grasp.nc_planner import NCParams
 
     if args.grasps < 1 or args.repeats < 1:
         raise UsageError("--grasps and --repeats must be >= 1")
+    if args.reference and args.no_evaluate:
+        raise UsageError("--reference times the evaluation; it cannot go with --no-evaluate")
     check_object_names(args.objects)
     out = check_output_dir(args.out)  # created when the results are written
     load0 = os.getloadavg()[0]
     table = []
     print(f"load average at start: {os.getloadavg()[0]:.2f} (cores: {os.cpu_count()})")
-    print(f"{'object':9s} {'NC gen':>8s} {'rand gen':>8s} {'ratio':>6s} | {'NC tot':>8s} {'rand tot':>8s} "
-          f"{'ratio':>6s} | NC grasps/s (gen)  random grasps/s (gen) | cand/grasp NC  random | ceiling")
-    evaluation = []
+    print(f"{'object':9s} {'planner':9s} {'gen s':>7s} {'total s':>8s} {'gen/rand':>8s} {'tot/rand':>8s} "
+          f"{'cand/grasp':>10s} {'scored/grasp':>12s} {'κ ms/grasp':>10s} {'metrics ms/grasp':>16s}")
+    notes = []
     for name in args.objects:
         obj = resolve_object(name)
-        planners = {p: make_planner(p, obj) for p in ("nc", "random")}
-        t = {p: {"gen": [], "tot": [], "cand": [], "close": [], "kappa": [], "metrics": []} for p in planners}
+        variants = [(label, make_planner(p, obj, nc=None if kw is None else NCParams(**kw))) for label, p, kw in VARIANTS]
+        if args.reference:
+            ref = make_planner("nc", obj)
+            ref.reference_selection = True
+            variants.append(("NC ref", ref))
+        t = {label: {k: [] for k in ("gen", "tot", "cand", "scored", "kappa", "metrics", "eval")}
+             for label, _ in variants}
+        identical = True
         for r in range(args.repeats):
-            for p, s in planners.items():
+            runs = {}
+            for label, s in variants:
                 res = s.plan(args.grasps, args.seed + r, evaluate_quality=not args.no_evaluate)
                 if len(res.grasps) < args.grasps:
-                    raise UsageError(f"{name}/{p}: {res.message}")
-                t[p]["gen"].append(res.time_generate_s)
-                t[p]["tot"].append(res.time_s)
-                t[p]["cand"].append(res.n_candidates / len(res.grasps))
-                t[p]["close"].append(res.time_generate_s - res.time_propose_s)
-                t[p]["kappa"].append(res.time_kappa_s / len(res.grasps))
-                t[p]["metrics"].append((res.time_evaluate_s - res.time_kappa_s) / len(res.grasps))
-        m = {p: {k: float(np.median(v)) for k, v in d.items()} for p, d in t.items()}
-        print(f"{name:9s} {m['nc']['gen']:8.3f} {m['random']['gen']:8.3f} {m['random']['gen'] / m['nc']['gen']:6.2f} | "
-              f"{m['nc']['tot']:8.3f} {m['random']['tot']:8.3f} {m['random']['tot'] / m['nc']['tot']:6.2f} | "
-              f"{args.grasps / m['nc']['gen']:8.1f} {args.grasps / m['random']['gen']:18.1f} | "
-              f"{m['nc']['cand']:13.1f} {m['random']['cand']:7.1f} | {m['random']['gen'] / m['nc']['close']:7.2f}")
-        table.append([name, f"{m['nc']['gen']:.3f}", f"{m['random']['gen']:.3f}",
-                      f"{m['random']['gen'] / m['nc']['gen']:.2f}", f"{m['nc']['tot']:.3f}", f"{m['random']['tot']:.3f}",
-                      f"{m['random']['tot'] / m['nc']['tot']:.2f}", f"{args.grasps / m['nc']['gen']:.1f}",
-                      f"{args.grasps / m['random']['gen']:.1f}", f"{m['nc']['cand']:.1f}", f"{m['random']['cand']:.1f}",
-                      f"{m['random']['gen'] / m['nc']['close']:.2f}"])
-        if not args.no_evaluate:
-            evaluation.append(f"{name}: NC κ {1e3 * m['nc']['kappa']:.2f} + metrics {1e3 * m['nc']['metrics']:.2f} ms, "
-                              f"random κ {1e3 * m['random']['kappa']:.2f} + metrics {1e3 * m['random']['metrics']:.2f} ms")
-    legend = (f"times are medians over {args.repeats} interleaved repeats "
-              f"of N = {args.grasps} grasps (s); ratio = random / NC; "
-              f"cand/grasp = candidates proposed per valid grasp (median); ceiling = random gen / NC's generation "
-              f"without its proposal step (the generation ratio a free proposal step would give)")
+                    raise UsageError(f"{name}/{label}: {res.message}")
+                runs[label] = res
+                d = t[label]
+                d["gen"].append(res.time_generate_s)
+                d["tot"].append(res.time_s)
+                d["cand"].append(res.n_candidates / len(res.grasps))
+                d["scored"].append((res.n_evaluated or len(res.grasps)) / len(res.grasps))
+                d["kappa"].append(res.time_kappa_s / len(res.grasps))
+                d["metrics"].append((res.time_evaluate_s - res.time_kappa_s) / len(res.grasps))
+                d["eval"].append(res.time_evaluate_s)
+            if args.reference:
+                identical = identical and _same(runs["NC best"], runs["NC ref"])
+        m = {label: {k: float(np.median(v)) for k, v in d.items()} for label, d in t.items()}
+        rd = m["random"]
+        for label, _ in variants:
+            q = m[label]
+            kap = "—" if label == "NC ref" else f"{1e3 * q['kappa']:.2f}"
+            met = "—" if label == "NC ref" else f"{1e3 * q['metrics']:.2f}"
+            row = [name, label, f"{q['gen']:.3f}", f"{q['tot']:.3f}", f"{q['gen'] / rd['gen']:.2f}",
+                   f"{q['tot'] / rd['tot']:.2f}", f"{q['cand']:.1f}", f"{q['scored']:.2f}", kap, met]
+            table.append(row)
+            print(f"{name:9s} {label:9s} {row[2]:>7s} {row[3]:>8s} {row[4]:>8s} {row[5]:>8s} {row[6]:>10s} "
+                  f"{row[7]:>12s} {kap:>10s} {met:>16s}")
+        if args.reference:
+            fast, ref = m["NC best"], m["NC ref"]
+            notes.append(f"{name}: evaluation of the scored configurations, reference {ref['eval']:.2f} s vs fast "
+                         f"{fast['eval']:.2f} s = {ref['eval'] / fast['eval']:.2f}x "
+                         f"({1e3 * ref['eval'] / (ref['scored'] * args.grasps):.1f} vs "
+                         f"{1e3 * fast['eval'] / (fast['scored'] * args.grasps):.1f} ms per configuration), "
+                         f"stored grasps identical: {identical}")
+    legend = (f"times are medians over {args.repeats} interleaved repeats of N = {args.grasps} grasps (s, one "
+              f"process); gen/rand, tot/rand = time / the random planner's; cand/grasp = candidates (NC: edge points) "
+              f"per valid grasp; scored/grasp = configurations scored per stored grasp (best-of-K); κ, metrics = "
+              f"evaluation time per stored grasp")
     load1 = os.getloadavg()[0]
     print(f"load average at end: {load1:.2f}; " + legend)
-    if evaluation:
-        print("evaluation per valid grasp (medians): " + "; ".join(evaluation))
-    md = markdown_table(["object", "NC gen s", "random gen s", "ratio", "NC total s", "random total s", "ratio",
-                         "NC grasps/s (gen)", "random grasps/s (gen)", "cand/grasp NC", "cand/grasp random",
-                         "ceiling"], table)
+    for note in notes:
+        print(note)
+    md = markdown_table(["object", "planner", "gen s", "total s", "gen/random", "total/random", "cand/grasp",
+                         "scored/grasp", "κ ms/grasp", "metrics ms/grasp"], table)
     md += (f"\n{legend[0].upper() + legend[1:]}. Load average {load0:.2f} at start, {load1:.2f} at end "
            f"({os.cpu_count()} cores).\n")
-    if evaluation:
-        md += "\nEvaluation per valid grasp (medians): " + "; ".join(evaluation) + ".\n"
+    if notes:
+        md += "\nFast vs reference evaluator (NC best-of-K): " + "; ".join(notes) + ".\n"
     write_results(out, "bench-planners", md)
     return 0

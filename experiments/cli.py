@@ -34,6 +34,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "table1": ("ncgrasp.experiments.table1", "reproduce Table I (planning time per planner and object)"),
     "fig10": ("ncgrasp.experiments.fig10", "reproduce Fig. 10 (quality distributions of both planners)"),
     "bench-planners": ("ncgrasp.experiments.bench_planners", "benchmark NC vs random planner speed side by side"),
+    "k-sweep": ("ncgrasp.experiments.k_sweep", "NC planner best-of-K: quality against time for several K"),
     "edge-choice": ("ncgrasp.experiments.edge_choice", "compare the NC planner's edge-choice rules (length vs adaptive)"),
     "bench-kappa": ("ncgrasp.experiments.bench_kappa", "benchmark mesh_kappa's fast path against its reference path"),
     "trial": ("ncgrasp.experiments.trial_cli", "run one bin-picking trial in the Drake station"),

@@ -247,3 +247,55 @@ def test_coacd_decomposition_reproduces_the_committed_pieces(tmp_path):
         v_old = sum(ConvexHull(generate.read_obj(p)[0]).volume for p in old)
         assert v_new == pytest.approx(v_old, rel=0.01), name
         _assert_same_mesh_geometry(tmp_path / name / f"{name}.obj", root / name / f"{name}.obj", name)
+
+
+def _fill_at(points: np.ndarray, pieces) -> np.ndarray:
+    """Depth of each point inside the union of the convex pieces (m; < 0 outside all of them):
+    max over pieces of the min over a piece's facet planes of the distance inside."""
+    return np.max([np.min(-(points @ h.equations[:, :3].T + h.equations[:, 3]), axis=1) for h in pieces], axis=0)
+
+
+def test_doralogo_is_watertight_with_concave_edges_at_the_rim_steps_and_the_waist():
+    """The DoraLogo (models/objects/shapes.py): an eight 36 mm thick with a rim at mid-height.  Its
+    concave edges are exactly the two rim steps (horizontal, at z = 14 and 22 mm, on the body's
+    outline, a right angle) and the vertical inner corners of the waist (x = 0)."""
+    from ncgrasp.planning.metric import curvature
+    from ncgrasp.models.objects.shapes import DORALOGO as d
+
+    mesh = _load("doralogo")
+    assert mesh.is_watertight and mesh.is_winding_consistent and mesh.volume > 0
+    np.testing.assert_allclose(mesh.extents, [2 * (d["lobe_offset"] + d["rim_radius"]), 2 * d["rim_radius"],
+                                              d["height"]], atol=1e-6)
+    e = curvature.concave_edges(mesh)
+    p = e.points                                                   # (E, 2, 3)
+    horizontal = np.abs(p[:, 0, 2] - p[:, 1, 2]) < 1e-9
+    at_step = np.isclose(p[:, 0, 2], d["rim_top"], atol=1e-9) | np.isclose(p[:, 0, 2], d["rim_bottom"], atol=1e-9)
+    r_lobe = np.minimum(np.linalg.norm(p[..., :2] - [-d["lobe_offset"], 0.0], axis=2),
+                        np.linalg.norm(p[..., :2] - [d["lobe_offset"], 0.0], axis=2))
+    on_body = np.all(np.abs(r_lobe - d["body_radius"]) < 2e-4, axis=1)   # the 96-gon's vertices and edges
+    waist = np.all(np.abs(p[..., 0]) < 1e-9, axis=1) & ~horizontal
+    steps = horizontal & at_step & on_body
+    assert np.all(steps | waist), "a concave edge away from the rim steps and the waist"
+    assert np.allclose(np.rad2deg(e.dihedral_angles[steps]), 90.0, atol=0.5)
+    for z in (d["rim_bottom"], d["rim_top"]):   # each step runs all around the body's outline
+        k = steps & np.isclose(p[:, 0, 2], z, atol=1e-9)
+        assert e.lengths[k].sum() == pytest.approx(_eight_perimeter(d["body_radius"], d["lobe_offset"]), rel=0.01)
+    assert e.lengths[waist].sum() == pytest.approx(2 * d["height"], rel=1e-6)   # both sides of the waist, full height
+
+
+def _eight_perimeter(r: float, offset: float) -> float:
+    """Outline length of two discs of radius r, centres 2 offset apart (each loses the arc inside the other)."""
+    half = np.arccos(offset / r)          # half-angle of the arc inside the other disc
+    return 2 * r * (2 * np.pi - 2 * half)
+
+
+@pytest.mark.parametrize("name", ["doralogo"])
+def test_convex_pieces_lie_within_half_a_mm_of_the_mesh_at_concave_edges(name):
+    """Collision geometry keeps the concavity the planner targets: every concave-edge point (both ends
+    and the midpoint of every edge) is at most 0.5 mm inside the union of the convex pieces."""
+    from ncgrasp.planning.metric import curvature
+
+    e = curvature.concave_edges(_load(name))
+    pts = np.vstack([e.points.reshape(-1, 3), e.points.mean(axis=1)])
+    assert len(pts) > 100
+    assert _fill_at(pts, _pieces(name)).max() <= 0.5e-3

@@ -51,14 +51,18 @@ def test_nc_finger1_contact_on_a_concave_edge(nc_run):
         assert _distance_to_edges(c1[0].p_OC, seg) < 1e-9
         # and the hand really touches there: finger 1's fingertip point, carried by the
         # palm pose and finger 1's joints, is at the contact, facing into the object
+        # (one of its touch features: the fingertip line's middle or a pad side edge near the tip)
         chain = planner.hand.fingers[0]
         X_OB = g.X_OH @ chain.link_poses(g.q[planner.hand.finger_slice(0)])[c1[0].flange]
-        p_tip = X_OB[:3, :3] @ planner._p_touch + X_OB[:3, 3]
-        assert np.linalg.norm(p_tip - c1[0].p_OC) < 1e-9
+        gaps = [np.linalg.norm(X_OB[:3, :3] @ p + X_OB[:3, 3] - c1[0].p_OC) for p in planner.touch_points]
+        f = int(np.argmin(gaps))
+        assert gaps[f] < 1e-9
+        p_tip = X_OB[:3, :3] @ planner.touch_points[f] + X_OB[:3, 3]
         pad_n_O = X_OB[:3, :3] @ planner._pad_n
-        tip_n_O = X_OB[:3, :3] @ planner._tip_n
-        # the touch normal (a mix of pad and tip normals) is -n: both point into the object
-        assert pad_n_O @ c1[0].n_O <= 1e-9 and tip_n_O @ c1[0].n_O <= 1e-9
+        n2_O = X_OB[:3, :3] @ planner._features[f][2]
+        # the touch normal (a mix of the pad normal and the feature's second normal) is -n: both
+        # point into the object
+        assert pad_n_O @ c1[0].n_O <= 1e-9 and n2_O @ c1[0].n_O <= 1e-9
         assert abs(planner.obj.sdf(p_tip[None])[0]) < 1e-3
 
 
@@ -219,7 +223,7 @@ def test_nc_proposes_each_points_first_admissible_try(name):
     try of each edge point (draw order), and no candidate where none is admissible."""
     from ncgrasp.planning.grasp.nc_planner import NCParams
 
-    planner = make_planner("nc", resolve_object(name), nc=NCParams(selection="first"))
+    planner = make_planner("nc", resolve_object(name), nc=NCParams(selection="first", touch=("tip",)))
     pick, X_all = _brute_force_picks(planner, seed=11, n=48)
     batch = planner.propose(np.random.default_rng(11), 48)
     np.testing.assert_array_equal(batch.no_placement, pick < 0)

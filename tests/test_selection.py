@@ -27,12 +27,12 @@ OBJECTS = ("duck", "bottle", "doralogo", "box", "cylinder")
 
 @pytest.mark.parametrize("key", sorted(json.loads(GOLDEN_V3.read_text())["databases"]))
 def test_first_selection_with_unit_lambda_reproduces_the_v3_databases(key):
-    """NC with selection='first' and the random planner, both at λ = 1 m: the grasp payload of the
+    """NC with selection='first' (fingertip-line touch only) and the random planner, both at λ = 1 m: the grasp payload of the
     databases built at 8e9b9a3 (sha256 over every pose, contact, κ and metric), bit for bit."""
     ref = json.loads(GOLDEN_V3.read_text())["databases"][key]
     name, planner = key.split("/")
     obj = resolve_object(name)
-    nc = NCParams(selection="first") if planner == "nc" else None
+    nc = NCParams(selection="first", touch=("tip",)) if planner == "nc" else None
     db = build(obj, planner, PlannerParams(object_torque_scale=False), n_grasps=ref["n_grasps"], seed=ref["seed"],
                nc=nc)
     assert db.header.mesh_sha256 == ref["mesh_sha256"]

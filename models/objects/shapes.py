@@ -82,15 +82,39 @@ def bottle() -> Shape:
     return Shape(solid, probes, True)
 
 
-def doralogo() -> Shape:
-    """An eight: union of two overlapping discs (r = 28 mm, centres 42 mm apart) extruded 25 mm.
+#: DoraLogo dimensions [m]: an eight (two overlapping discs) with a rim around its middle
+DORALOGO = {"body_radius": 0.027, "rim_radius": 0.032, "lobe_offset": 0.020,
+            "height": 0.036, "rim_bottom": 0.014, "rim_top": 0.022}
 
-    Concavity: the waist at x = 0 (half-width 18.5 mm).
+
+def _eight(radius: float, offset: float) -> CrossSection:
+    """Two discs of ``radius`` centred at x = -offset and x = +offset (96 segments each)."""
+    return CrossSection.circle(radius, 96).translate((-offset, 0.0)) + CrossSection.circle(radius, 96).translate((offset, 0.0))
+
+
+def doralogo() -> Shape:
+    """The DoraLogo: an eight-shaped block 36 mm thick with a rim around its middle.
+
+    The paper's logo was picked from a bin by the real hand 9 times in 10, so it is
+    thick enough for a grasp from above and its concave regions are reachable from
+    above.  Here: two overlapping discs (r = 27 mm, centres 40 mm apart) extruded
+    36 mm, and a 5 mm rim (r = 32 mm) at mid-height (z = 14 ... 22 mm), the same on
+    either face, so the logo offers the same from whichever face it lands on.
+
+    Concavities (negative curvature): the step where the rim's top meets the upper
+    body (a horizontal inner corner all around, open upwards; the one under the rim
+    opens downwards), and the vertical inner corners at the waist (x = 0) of the
+    upper body, the rim and the lower body.
     """
-    r, dx, thickness = 0.028, 0.021, 0.025
-    discs = CrossSection.circle(r, 96).translate((-dx, 0.0)) + CrossSection.circle(r, 96).translate((dx, 0.0))
-    solid = Manifold.extrude(discs, thickness).refine_to_length(0.006)
-    probes = ((0.0, 0.024, thickness / 2), (0.0, -0.024, thickness / 2))
+    d = DORALOGO
+    body = Manifold.extrude(_eight(d["body_radius"], d["lobe_offset"]), d["height"])
+    rim = Manifold.extrude(_eight(d["rim_radius"], d["lobe_offset"]), d["rim_top"] - d["rim_bottom"])
+    solid = (body + rim.translate((0.0, 0.0, d["rim_bottom"]))).refine_to_length(0.010)
+    waist = float(np.sqrt(d["body_radius"] ** 2 - d["lobe_offset"] ** 2))   # half-width at x = 0
+    z_up = 0.5 * (d["rim_top"] + d["height"])
+    probes = ((0.0, waist + 0.004, z_up), (0.0, -waist - 0.004, z_up),
+              (-d["lobe_offset"] - d["body_radius"] - 0.002, 0.0, d["rim_top"] + 0.001),
+              (d["lobe_offset"] + d["body_radius"] + 0.002, 0.0, d["rim_bottom"] - 0.001))
     return Shape(solid, probes, True)
 
 

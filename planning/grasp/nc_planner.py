@@ -57,6 +57,12 @@ from ncgrasp.planning.grasp.selection import SELECTIONS
 __all__ = ["NCParams", "NCPlanner", "plan"]
 
 
+#: finger-1 touch features: the fingertip line, and the pad face's side edges near the tip
+TOUCH_FEATURES = ("tip", "side")
+#: the side-edge touch point's distance from the tip, as a fraction of the flange's length
+SIDE_TOUCH_FROM_TIP = 0.125
+
+
 @dataclass(frozen=True)
 class NCParams:
     """NC-specific sampling parameters.
@@ -76,6 +82,10 @@ class NCParams:
     selection : "best" or "first" — per edge point, keep the best of its K configurations by the
         NC ranking key (every admissible one closed and scored; the paper's selection, K >= 8), or
         the first admissible one in draw order (closed alone; the planner before best-of-K)
+    touch : tuple of "tip" and/or "side" — the features of finger 1's distal flange that may meet the
+        edge, drawn uniformly per try: "tip", the fingertip line (the pad face's distal edge, along
+        the flange's width); "side", either side edge of the pad face near the tip (along the
+        flange's length), so that a finger pointing down meets a vertical inner corner from above
     """
 
     concave_angle: float = curvature.DEFAULT_CONCAVE_ANGLE
@@ -85,6 +95,7 @@ class NCParams:
     edge_weighting: str = "adaptive"
     prior_points: float = 2.0
     selection: str = "best"
+    touch: tuple = ("tip", "side")
 
     def __post_init__(self):
         if not (np.isfinite(self.concave_angle) and self.concave_angle >= 0):
@@ -99,6 +110,10 @@ class NCParams:
             raise ValueError(f"edge_weighting must be 'length' or 'adaptive', got {self.edge_weighting!r}")
         if not (np.isfinite(self.prior_points) and self.prior_points > 0):
             raise ValueError(f"prior_points must be > 0, got {self.prior_points!r}")
+        touch = tuple(self.touch)
+        object.__setattr__(self, "touch", touch)
+        if not touch or len(set(touch)) != len(touch) or not set(touch) <= set(TOUCH_FEATURES):
+            raise ValueError(f"touch must be distinct features among {', '.join(TOUCH_FEATURES)}, got {touch!r}")
         if self.selection not in SELECTIONS:
             raise ValueError(f"selection must be one of {', '.join(SELECTIONS)}, got {self.selection!r}")
         if self.selection == "best" and self.placement_tries < 8:
@@ -177,9 +192,39 @@ class NCPlanner(GraspSampler):
         self._line = np.cross(tip, pad_n)            # touch line direction, in the flange frame
         # half-width of the touch line: the flange's extent along it about the touch point
         self._half_width = float(np.abs((pts - self._p_touch) @ self._line).max())
+        self._features = self._touch_features(pts, p_pad, reach)
         self._q_open = self.open_preshape()[None, :]
         self._stats_rng: np.random.Generator | None = None
         self._stats: EdgeStats | None = None
+
+    def _touch_features(self, pts: np.ndarray, p_pad: np.ndarray, reach: float) -> list:
+        """The touch features of ``NCParams.touch``: [(point (3,), line (3,), normal2 (3,), half_length)].
+
+        In the flange frame: the touch point, the touch line's direction, the normal mixed with the
+        pad normal by the tilt β (touch normal = cos β pad + sin β normal2; the flange's body is the
+        90° wedge between -pad and -normal2 there), and the flange's extent along the line about
+        the point (what a roll of the line dips into the edge's faces).
+        """
+        out = []
+        for feature in self.nc.touch:
+            if feature == "tip":
+                out.append((self._p_touch, self._line, self._tip_n, self._half_width))
+                continue
+            length = float(np.ptp((pts - p_pad) @ self._tip_n))
+            for side in (1.0, -1.0):
+                n2 = side * self._line
+                p = (p_pad + float(((pts - p_pad) @ n2).max()) * n2
+                     + (reach - SIDE_TOUCH_FROM_TIP * length) * self._tip_n)
+                out.append((p, self._tip_n, n2, float(np.abs((pts - p) @ self._tip_n).max())))
+        # a feature is drawn uniformly, then (for "side") either side: weights per entry
+        w = np.array([1.0 if f == "tip" else 0.5 for f in self.nc.touch for _ in ((0,) if f == "tip" else (0, 1))])
+        self._feature_p = w / w.sum()
+        return out
+
+    @property
+    def touch_points(self) -> np.ndarray:
+        """(f, 3) the touch features' points in finger 1's distal flange frame."""
+        return np.array([f[0] for f in self._features])
 
     def applicable(self) -> str | None:
         if len(self.edges) == 0:
@@ -191,26 +236,35 @@ class NCPlanner(GraspSampler):
         return {"concave_angle": self.nc.concave_angle, "roll_jitter": self.nc.roll_jitter,
                 "max_tilt": self.nc.max_tilt, "placement_tries": self.nc.placement_tries,
                 "edge_weighting": self.nc.edge_weighting, "prior_points": self.nc.prior_points,
-                "selection": self.nc.selection,
+                "selection": self.nc.selection, "touch": list(self.nc.touch),
                 "n_concave_edges": len(self.edges),
                 "touch_flange": self._flange}
 
-    def _touch_frame_in_flange(self, beta: np.ndarray) -> np.ndarray:
-        """X_BT (b, 4, 4): origin at the touch point, z = touch normal, y = touch line."""
-        z = np.cos(beta)[:, None] * self._pad_n + np.sin(beta)[:, None] * self._tip_n
-        y = np.broadcast_to(self._line, z.shape)
+    def _touch_frame_in_flange(self, beta: np.ndarray, feature: np.ndarray | None = None) -> np.ndarray:
+        """X_BT (b, 4, 4): origin at the touch point, z = touch normal, y = touch line.
+
+        ``feature`` (b,) int indexes the touch features (default: all the first one).
+        """
+        if feature is None:
+            p, line, n2, _ = self._features[0]
+            P, Y, N2 = p, np.broadcast_to(line, (len(beta), 3)), n2
+        else:
+            P, Y, N2 = (np.array([f[i] for f in self._features])[feature] for i in range(3))
+        z = np.cos(beta)[:, None] * self._pad_n + np.sin(beta)[:, None] * N2
         X = np.zeros((len(beta), 4, 4))
-        X[:, :3, :3] = _frame_from_zy(z, y)
-        X[:, :3, 3] = self._p_touch
+        X[:, :3, :3] = _frame_from_zy(z, Y)
+        X[:, :3, 3] = P
         X[:, 3, 3] = 1.0
         return X
 
-    def placement_limits(self, bend: np.ndarray) -> tuple:
+    def placement_limits(self, bend: np.ndarray, half_length=None) -> tuple:
         """Tilt interval and roll bound that clear a concave edge's two faces locally.
 
         Parameters
         ----------
         bend : (b,) — bending angles of the edges (rad, 0 = flat)
+        half_length : float or (b,), optional — the touch line's extent about the touch point
+            (default: the fingertip line's half-width)
 
         Returns
         -------
@@ -220,7 +274,8 @@ class NCPlanner(GraspSampler):
         lo = np.clip(bend / 2.0, 0.0, np.pi / 4)
         hi = np.maximum(np.pi / 2 - bend / 2.0, lo)
         lo, hi = np.minimum(lo, self.nc.max_tilt), np.minimum(hi, self.nc.max_tilt)
-        dip = self._half_width * np.tan(np.clip(bend, 0.0, np.pi - 1e-6) / 2.0)   # per unit sin(roll)
+        half = self._half_width if half_length is None else half_length
+        dip = half * np.tan(np.clip(bend, 0.0, np.pi - 1e-6) / 2.0)   # per unit sin(roll)
         allowed = 0.5 * self.params.closing.penetration_tol
         sin_max = np.clip(allowed / np.maximum(dip, 1e-12), 0.0, 1.0)
         return lo, hi, np.minimum(np.arcsin(sin_max), self.nc.roll_jitter)
@@ -231,7 +286,13 @@ class NCPlanner(GraspSampler):
         n_O = self.edges.normals[e_idx]
         d = self.edges.points[e_idx, 1] - self.edges.points[e_idx, 0]
         d = d / np.linalg.norm(d, axis=1, keepdims=True)
-        lo, hi, roll_max = self.placement_limits(self.edges.dihedral_angles[e_idx])
+        feature = None
+        if len(self._features) > 1:   # one feature: no draw (the stream of the planner before "side")
+            feature = rng.choice(len(self._features), size=n, p=self._feature_p)
+            half = np.array([f[3] for f in self._features])[feature]
+            lo, hi, roll_max = self.placement_limits(self.edges.dihedral_angles[e_idx], half)
+        else:
+            lo, hi, roll_max = self.placement_limits(self.edges.dihedral_angles[e_idx], self._features[0][3])
         roll = rng.uniform(-1.0, 1.0, n) * roll_max + np.pi * rng.integers(0, 2, n)
         chain = self.hand.fingers[0]
         q1 = rng.uniform(chain.lower, chain.upper, (n, chain.n_joints))
@@ -246,7 +307,7 @@ class NCPlanner(GraspSampler):
         X_OT[:, :3, 3] = p_OE
         X_OT[:, 3, 3] = 1.0
         X_HB = chain.link_poses(q1)[:, self._flange]            # (n, 4, 4)
-        X_HT = X_HB @ self._touch_frame_in_flange(beta)
+        X_HT = X_HB @ self._touch_frame_in_flange(beta, feature)
         return X_OT @ np.linalg.inv(X_HT), q1
 
     #: points per joint of the closing path checked by :meth:`_must_touch`
