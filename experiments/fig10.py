@@ -10,7 +10,11 @@ grasp is scored with the standard and the NC (expanded-cone) metric.  Writes
   closure per object, planner and metric.
 
 On box and cylinder the NC planner has no concave region: the table says so
-and only the random planner's distribution is shown.
+and only the random planners' distributions are shown.  Three planners: NC
+(best-of-K selection), random (the paper's baseline: one random pose, close,
+evaluate), and random_topk (the equal-budget random baseline: the best N of
+K·N random grasps by the NC key, K the NC planner's configurations per point),
+so that an NC advantage can be told apart from selection effort.
 """
 from __future__ import annotations
 
@@ -26,6 +30,8 @@ from ncgrasp.experiments.results_md import write_results
 from ncgrasp.models.fileio import replace_atomic, write_json
 
 DEFAULT_OBJECTS = ncgrasp.models.objects.names()
+#: the planners compared: NC, the paper's random baseline and the equal-budget random baseline
+PLANNERS = ("nc", "random", "random_topk")
 #: (column key, title) of the four panels: measure x metric
 PANELS = [("standard", "ferrari_canny_l1", "Ferrari–Canny ε (L1), standard cone"),
           ("expanded", "ferrari_canny_l1", "Ferrari–Canny ε (L1), NC (expanded) cone"),
@@ -48,7 +54,7 @@ def collect(objects, n_grasps: int, seed: int) -> dict:
     for name in objects:
         obj = resolve_object(name)
         data[name] = {}
-        for planner in ("nc", "random"):
+        for planner in PLANNERS:
             res = make_planner(planner, obj).plan(n_grasps, seed)
             data[name][planner] = {"status": res.status.value, "message": res.message,
                                    "n_candidates": res.n_candidates,
@@ -118,14 +124,15 @@ def plot(data: dict, path: Path) -> None:
 
     names = list(data)
     fig, axes = plt.subplots(2, 2, figsize=(12, 8))
-    colors = {"nc": "tab:red", "random": "tab:blue"}
+    colors = {"nc": "tab:red", "random": "tab:blue", "random_topk": "tab:green"}
+    step = len(PLANNERS) + 1
     for ax, (space, measure, title) in zip(axes.ravel(), PANELS):
         pos, vals, cols = [], [], []
         for i, name in enumerate(names):
-            for j, planner in enumerate(("nc", "random")):
+            for j, planner in enumerate(PLANNERS):
                 v = _values(data[name][planner], space, measure)
                 if len(v):
-                    pos.append(3 * i + j)
+                    pos.append(step * i + j)
                     vals.append(v)
                     cols.append(colors[planner])
         if measure == "gws_volume":
@@ -135,7 +142,7 @@ def plot(data: dict, path: Path) -> None:
         for patch, c in zip(bp["boxes"], cols):
             patch.set_facecolor(c)
             patch.set_alpha(0.5)
-        ax.set_xticks([3 * i + 0.5 for i in range(len(names))])
+        ax.set_xticks([step * i + 0.5 * (len(PLANNERS) - 1) for i in range(len(names))])
         ax.set_xticklabels(names)
         ax.set_title(title, fontsize=10)
         if measure == "gws_volume":  # log scale; a zero volume (degenerate) is drawn at the floor
@@ -146,8 +153,8 @@ def plot(data: dict, path: Path) -> None:
             ax.set_yscale("log")
             ax.set_ylim(bottom=floor)
         ax.grid(axis="y", alpha=0.3)
-    handles = [plt.Rectangle((0, 0), 1, 1, color=colors[p], alpha=0.5) for p in ("nc", "random")]
-    fig.legend(handles, ["NC planner", "random planner"], loc="upper right")
+    handles = [plt.Rectangle((0, 0), 1, 1, color=colors[p], alpha=0.5) for p in PLANNERS]
+    fig.legend(handles, ["NC planner (best-of-K)", "random planner", "random, top N of K·N"], loc="upper right")
     fig.suptitle("Grasp quality with the same number of grasps per planner (NC has no grasps on box/cylinder)")
     fig.tight_layout(rect=(0, 0, 0.92, 0.96))
     replace_atomic(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))

@@ -30,6 +30,9 @@ PAPER_TABLE1 = {"doralogo": {"nc": 4.974, "random": 8.735},
                 "bottle": {"nc": 0.832, "random": 5.523},
                 "duck": {"nc": 2.535, "random": 13.715}}
 DEFAULT_OBJECTS = ncgrasp.models.objects.names()
+#: the timed planners: the NC planner with best-of-K selection (its default), the NC planner with the
+#: first admissible configuration per point, and the random planner -- (key, NCParams kwargs or None)
+VARIANTS = (("nc", {"selection": "best"}), ("nc_first", {"selection": "first"}), ("random", None))
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -50,19 +53,21 @@ def measure(objects, n_grasps: int, repeats: int, seed: int) -> dict:
     from ncgrasp.planning.grasp.grasp_cache import make_planner, resolve_object
     from ncgrasp.planning.grasp.sampler import PlanStatus
 
+    from ncgrasp.planning.grasp.nc_planner import NCParams
+
     out = {}
     for name in objects:
         obj = resolve_object(name)
         row = {}
-        for planner in ("nc", "random"):
+        for planner, nc in VARIANTS:
             t0 = time.perf_counter()
-            sampler = make_planner(planner, obj)
+            sampler = make_planner("random" if planner == "random" else "nc", obj, nc=None if nc is None else NCParams(**nc))
             setup = time.perf_counter() - t0
             runs = []
             for r in range(repeats):
                 res = sampler.plan(n_grasps, seed + r)
                 runs.append({"seed": seed + r, "status": res.status.value, "n_grasps": len(res.grasps),
-                             "n_candidates": res.n_candidates, "time_s": res.time_s,
+                             "n_candidates": res.n_candidates, "n_evaluated": res.n_evaluated, "time_s": res.time_s,
                              "time_generate_s": res.time_generate_s, "time_propose_s": res.time_propose_s,
                              "time_evaluate_s": res.time_evaluate_s,
                              "message": res.message})
@@ -81,24 +86,32 @@ def markdown(data: dict, n_grasps: int, repeats: int, seed: int) -> str:
     lines = [f"Time (s) to produce N = {n_grasps} valid three-finger grasps, mean ± sd over {repeats} repeats "
              f"(seeds {seed}..{seed + repeats - 1}); generation = sampling + closing + contacts, "
              "total = generation + κ + standard and NC metrics.", "",
-             "| object | NC generation | NC total | random generation | random total | "
-             "random/NC (generation) | random/NC (total) | paper NC | paper random | paper random/NC |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "NC = best-of-K selection (the default), NC first = the first admissible configuration per point.", "",
+             "| object | NC generation | NC total | NC first generation | NC first total | random generation | "
+             "random total | random/NC (generation) | random/NC (total) | paper NC | paper random | paper random/NC |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for name, row in data.items():
         nc, rd = _complete(row["nc"]["runs"]), _complete(row["random"]["runs"])
+        first = _complete(row.get("nc_first", {"runs": []})["runs"])
         paper = PAPER_TABLE1.get(name)
         pcols = ([f"{paper['nc']:.3f}", f"{paper['random']:.3f}", f"{paper['random'] / paper['nc']:.1f}×"]
                  if paper else ["—", "—", "—"])
+        fcols = ([_ms([r["time_generate_s"] for r in first]), _ms([r["time_s"] for r in first])] if first
+                 else ["n/a", "n/a"])
         if nc and rd:
             ng, nt = [r["time_generate_s"] for r in nc], [r["time_s"] for r in nc]
             rg, rt = [r["time_generate_s"] for r in rd], [r["time_s"] for r in rd]
-            cols = [_ms(ng), _ms(nt), _ms(rg), _ms(rt), f"{np.mean(rg) / np.mean(ng):.2f}×",
-                    f"{np.mean(rt) / np.mean(nt):.2f}×"]
+            cols = [_ms(ng), _ms(nt)] + fcols + [_ms(rg), _ms(rt), f"{np.mean(rg) / np.mean(ng):.2f}×",
+                                                 f"{np.mean(rt) / np.mean(nt):.2f}×"]
         else:
             why = row["nc"]["runs"][0]["status"] if row["nc"]["runs"] else "no run"
             rcols = ([_ms([r["time_generate_s"] for r in rd]), _ms([r["time_s"] for r in rd])] if rd else ["—", "—"])
-            cols = [f"n/a ({why})", "n/a"] + rcols + ["—", "—"]
+            cols = [f"n/a ({why})", "n/a"] + fcols + rcols + ["—", "—"]
         lines.append(f"| {name} | " + " | ".join(cols + pcols) + " |")
+    scored = ["%s %.2f" % (name, np.mean([r["n_evaluated"] / max(r["n_grasps"], 1) for r in _complete(row["nc"]["runs"])]))
+              for name, row in data.items() if _complete(row["nc"]["runs"])]
+    if scored:
+        lines += ["", "NC best-of-K: configurations scored per stored grasp (mean): " + "; ".join(scored)]
     lines += ["", "Candidates per valid grasp (mean): " + "; ".join(
         f"{name} NC {np.mean([r['n_candidates'] / max(r['n_grasps'], 1) for r in _complete(row['nc']['runs'])]):.1f}, "
         f"random {np.mean([r['n_candidates'] / max(r['n_grasps'], 1) for r in _complete(row['random']['runs'])]):.1f}"

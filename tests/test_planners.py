@@ -259,13 +259,16 @@ def test_length_weighting_is_the_papers_uniform_rule(bottle):
 
 
 def test_adaptive_weighting_draws_fewer_points_without_a_placement():
-    """On the doralogo (only a few of its concave edges admit the hand) learning the edges' rates
-    wastes fewer edge points than the paper's uniform rule, for the same number of grasps."""
+    """On a slab-shaped logo (the DoraLogo model before its rim, tests/data/doralogo_slab_v1.obj:
+    only a few of its concave edges admit the hand with the fingertip line) learning the edges'
+    rates wastes fewer edge points than the paper's uniform rule, for the same number of grasps."""
+    from pathlib import Path
+
     from ncgrasp.planning.grasp.nc_planner import NCPlanner, NCParams
 
-    obj = resolve_object("doralogo")
-    runs = {w: NCPlanner(obj.mesh, com=obj.com, nc=NCParams(edge_weighting=w)).plan(30, 0, evaluate_quality=False)
-            for w in ("length", "adaptive")}
+    obj = resolve_object(Path(__file__).resolve().parent / "data" / "doralogo_slab_v1.obj")
+    runs = {w: NCPlanner(obj.mesh, com=obj.com, nc=NCParams(edge_weighting=w, selection="first", touch=("tip",)))
+            .plan(30, 0, evaluate_quality=False) for w in ("length", "adaptive")}
     for r in runs.values():
         assert len(r.grasps) == 30
     frac = {w: r.n_no_placement / r.n_candidates for w, r in runs.items()}

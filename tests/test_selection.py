@@ -70,10 +70,10 @@ def test_best_of_k_is_the_maximum_over_each_points_configurations(name):
     every admissible configuration separately with the reference κ and metrics."""
     obj = resolve_object(name)
     params = PlannerParams(batch_size=8)
-    planner = NCPlanner(obj.mesh, com=obj.com, params=params, nc=NCParams(placement_tries=8))
+    planner = NCPlanner(obj.mesh, com=obj.com, params=params, nc=NCParams(placement_tries=16))
     res = planner.plan(4, seed=21)
     # replay the first batch: a fresh planner's propose on a fresh generator draws the same points
-    replay = NCPlanner(obj.mesh, com=obj.com, params=params, nc=NCParams(placement_tries=8))
+    replay = NCPlanner(obj.mesh, com=obj.com, params=params, nc=NCParams(placement_tries=16))
     batch = replay.propose(np.random.default_rng(21), 8)
     brute = _brute_force_groups(replay, batch)
     groups = sorted(brute)[:4]
@@ -90,7 +90,7 @@ def test_best_of_k_is_the_maximum_over_each_points_configurations(name):
         np.testing.assert_array_equal(got.q, q_hand)
         np.testing.assert_array_equal(got.kappa, kappa)
         rec = got.selection
-        assert rec.chosen == tries and rec.n_evaluated == len(configs) and rec.n_tries == 8
+        assert rec.chosen == tries and rec.n_evaluated == len(configs) and rec.n_tries == 16
         assert rec.n_admissible == int(np.count_nonzero((batch.group == g) & ~batch.no_placement))
         assert rec.epsilon[1] == max(k[0] for k in keys) and rec.epsilon[0] >= min(k[0] for k in keys)
         n_multi += len(configs) > 1
@@ -102,8 +102,8 @@ def test_best_of_k_beats_or_equals_the_first_admissible_configuration(name):
     """For the same points, the best key is >= the first admissible configuration's key (the
     'first' rule's pick, when it yields three contacts)."""
     obj = resolve_object(name)
-    planner = NCPlanner(obj.mesh, com=obj.com, nc=NCParams(placement_tries=8))
-    batch = planner.propose(np.random.default_rng(5), 10)
+    planner = NCPlanner(obj.mesh, com=obj.com, nc=NCParams(placement_tries=16))
+    batch = planner.propose(np.random.default_rng(5), 16)
     brute = _brute_force_groups(planner, batch)
     better = 0
     for configs in brute.values():

@@ -94,13 +94,14 @@ def summarize(rows: Sequence[Mapping[str, Any]], objects: Sequence[str], planner
             cell["paper"] = _cell(paper) if paper is not None else None
             cells[cell_key(obj, pl)] = cell
     fisher: dict[str, Any] = {}
-    if "nc" in planners and "random" in planners:
+    base = baseline(planners)
+    if "nc" in planners and base is not None:
         for obj in objects:
-            entry = {"campaign": _fisher(counts[obj, "nc"], counts[obj, "random"])}
-            if (obj, "nc") in PAPER_TABLE2:
+            entry = {"campaign": _fisher(counts[obj, "nc"], counts[obj, base])}
+            if (obj, "nc") in PAPER_TABLE2 and base == "random":
                 entry["paper"] = _fisher(PAPER_TABLE2[obj, "nc"], PAPER_TABLE2[obj, "random"])
             fisher[obj] = entry
-    pooled = _pooled(counts, objects, planners) if fisher else None
+    pooled = _pooled(counts, objects, base) if fisher else None
     grip = {cell_key(obj, pl): _grip(rows, obj, pl) for obj in objects for pl in planners}
     errors = [{"trial_id": r["trial_id"], **(r.get("engine_error") or {"kind": "trial",
                "message": "the trial reported outcome 'error'"})}
@@ -108,7 +109,7 @@ def summarize(rows: Sequence[Mapping[str, Any]], objects: Sequence[str], planner
     for e in errors:
         e.pop("detail", None)
     return {"campaign": dict(campaign), "objects": list(objects), "planners": list(planners),
-            "confidence": CONFIDENCE, "cells": cells, "fisher": fisher, "pooled": pooled, "grip": grip,
+            "baseline": base, "confidence": CONFIDENCE, "cells": cells, "fisher": fisher, "pooled": pooled, "grip": grip,
             "errors": errors}
 
 
@@ -196,16 +197,22 @@ def _sum_counts(parts: Sequence[Mapping[str, int]]) -> dict[str, int]:
     return {o: sum(int(p.get(o, 0)) for p in parts) for o in OUTCOMES}
 
 
+def baseline(planners: Sequence[str]) -> str | None:
+    """The planner NC is tested against: the paper's random planner, else the equal-budget
+    random baseline ``random_topk`` (a sensitivity run), else None."""
+    return next((pl for pl in ("random", "random_topk") if pl in planners), None)
+
+
 def _pooled(counts: Mapping[tuple[str, str], Mapping[str, int]], objects: Sequence[str],
-            planners: Sequence[str]) -> dict[str, Any]:
-    """NC vs random over all objects together: summed counts per planner, their
+            base: str = "random") -> dict[str, Any]:
+    """NC vs the baseline over all objects together: summed counts per planner, their
     Wilson intervals and the two Fisher tests (ours, and the paper's when it has
-    every object)."""
-    ours = {pl: _sum_counts([counts[obj, pl] for obj in objects]) for pl in ("nc", "random")}
+    every object and the baseline is the paper's random planner)."""
+    ours = {pl: _sum_counts([counts[obj, pl] for obj in objects]) for pl in ("nc", base)}
     out: dict[str, Any] = {"objects": list(objects),
                            "cells": {pl: _cell(c) for pl, c in ours.items()},
-                           "campaign": _fisher(ours["nc"], ours["random"]), "paper": None}
-    if all((obj, pl) in PAPER_TABLE2 for obj in objects for pl in ("nc", "random")):
+                           "campaign": _fisher(ours["nc"], ours[base]), "paper": None}
+    if base == "random" and all((obj, pl) in PAPER_TABLE2 for obj in objects for pl in ("nc", "random")):
         paper = {pl: _sum_counts([PAPER_TABLE2[obj, pl] for obj in objects]) for pl in ("nc", "random")}
         out["paper"] = _fisher(paper["nc"], paper["random"])
         out["paper_cells"] = {pl: _cell(c) for pl, c in paper.items()}
@@ -288,7 +295,7 @@ def table2_markdown(summary: Mapping[str, Any]) -> str:
     else:
         out.append("The paper has no column for these objects/planners.")
     if summary["fisher"]:
-        out += ["", "## NC vs random per object (two-sided Fisher exact test)", "",
+        out += ["", f"## NC vs {summary.get('baseline') or 'random'} per object (two-sided Fisher exact test)", "",
                 "| Object | Total success (ours) | Fail (sliding) (ours) | "
                 "Total success (paper) | Fail (sliding) (paper) |", "|---|---|---|---|---|"]
         for obj, f in summary["fisher"].items():
@@ -308,7 +315,7 @@ def table2_markdown(summary: Mapping[str, Any]) -> str:
                                 f"fail (sliding) {_fmt_prop(pooled['cells'][pl]['outcomes']['fail_sliding'])}, "
                                 f"fail (motion planning) "
                                 f"{_fmt_prop(pooled['cells'][pl]['outcomes']['fail_motion_planning'])}"
-                                for pl in ("nc", "random")) + "."]
+                                for pl in pooled["cells"]) + "."]
     grip = summary.get("grip") or {}
     if any(g["fail_sliding_phase"] or g["delivered"] for g in grip.values()):
         out += ["", "## How the grasps held", "",
