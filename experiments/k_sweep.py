@@ -2,8 +2,8 @@
 
 For each object and each K (finger-1 configurations sampled per concave-edge
 point) the NC planner with ``selection="best"`` plans N grasps with the same
-seeds; also the planner before best-of-K (``selection="first"``, K = 16, the
-fingertip-line touch only: "v3 first") as the reference row.  Reported per row (medians over the repeats, runs interleaved
+seeds; also ``selection="first"`` (K = 16: the first admissible configuration
+per point, the planner before best-of-K) as the reference row.  Reported per row (medians over the repeats, runs interleaved
 so that every row sees the same machine load): time to N grasps including κ
 and both metrics, configurations scored per grasp, and the NC metric's mean,
 median and top-10 mean ε_L1, the force-closure fraction and the mean V_GWS
@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
           f"{'eps top10':>9s} {'FC':>5s} {'V mean':>9s}")
     for name in args.objects:
         obj = resolve_object(name)
-        configs = [("v3 first", NCParams(selection="first", touch=("tip",)))] + [(f"best K={k}", NCParams(placement_tries=k))
+        configs = [("first K=16", NCParams(selection="first"))] + [(f"best K={k}", NCParams(placement_tries=k))
                                                                    for k in args.k]
         planners = [(label, make_planner("nc", obj, nc=nc)) for label, nc in configs]
         times = {label: [] for label, _ in planners}

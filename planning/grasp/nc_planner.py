@@ -84,8 +84,10 @@ class NCParams:
         the first admissible one in draw order (closed alone; the planner before best-of-K)
     touch : tuple of "tip" and/or "side" — the features of finger 1's distal flange that may meet the
         edge, drawn uniformly per try: "tip", the fingertip line (the pad face's distal edge, along
-        the flange's width); "side", either side edge of the pad face near the tip (along the
-        flange's length), so that a finger pointing down meets a vertical inner corner from above
+        the flange's width; the default); "side", either side edge of the pad face near the tip
+        (along the flange's length), so that a finger pointing down meets a vertical inner corner
+        from above (an option: measured, it lowers the grasps' NC ε on duck and DoraLogo; see
+        docs/planners.md)
     """
 
     concave_angle: float = curvature.DEFAULT_CONCAVE_ANGLE
@@ -95,7 +97,7 @@ class NCParams:
     edge_weighting: str = "adaptive"
     prior_points: float = 2.0
     selection: str = "best"
-    touch: tuple = ("tip", "side")
+    touch: tuple = ("tip",)
 
     def __post_init__(self):
         if not (np.isfinite(self.concave_angle) and self.concave_angle >= 0):
