@@ -133,3 +133,17 @@ def test_stored_contacts_lie_on_the_mesh_and_finger1_on_a_concave_edge(db, tmp_p
         a, b = seg[:, 0], seg[:, 1]
         t = np.clip(np.einsum("ij,ij->i", p - a, b - a) / np.einsum("ij,ij->i", b - a, b - a), 0, 1)
         assert np.linalg.norm(a + t[:, None] * (b - a) - p, axis=1).min() < 1e-9
+
+
+def test_cache_key_changes_with_the_planners_own_defaults(monkeypatch):
+    """The NC planner's own parameters (K, selection, touch) are part of the cache key: a changed
+    default never reuses a database built with the old one."""
+    from ncgrasp.planning.grasp import nc_planner
+    from ncgrasp.planning.grasp.sampler import PlannerParams
+
+    a = grasp_cache.cache_key("0" * 64, "nc", PlannerParams(), 10, 0)
+    assert a == grasp_cache.cache_key("0" * 64, "nc", PlannerParams(), 10, 0)
+    assert a != grasp_cache.cache_key("0" * 64, "random", PlannerParams(), 10, 0)
+    orig = nc_planner.NCParams
+    monkeypatch.setattr(nc_planner, "NCParams", lambda: orig(placement_tries=24))
+    assert grasp_cache.cache_key("0" * 64, "nc", PlannerParams(), 10, 0) != a

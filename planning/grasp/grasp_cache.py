@@ -128,15 +128,33 @@ def _file_sha(path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
+def planner_defaults(planner: str) -> dict:
+    """The planner-specific parameters a cached database of ``planner`` is built with (the
+    defaults :func:`make_planner` uses): part of the cache key, so a changed default (e.g. the NC
+    planner's K or touch rule) never reuses a database built with the old one."""
+    from dataclasses import asdict
+
+    from ncgrasp.planning.grasp.nc_planner import NCParams
+    from ncgrasp.planning.grasp.random_planner import RandomParams
+
+    if planner == "nc":
+        return {"nc": asdict(NCParams())}
+    if planner == "random_topk":
+        return {"random": asdict(RandomParams()), "budget": NCParams().placement_tries}
+    return {"random": asdict(RandomParams())}
+
+
 def cache_key(mesh_sha: str, planner: str, params: PlannerParams, n_grasps: int, seed: int) -> str:
-    """Hex key of a database: mesh + hand + planner + parameters + count + seed + schema."""
+    """Hex key of a database: mesh + hand + planner + parameters (shared and the planner's own)
+    + count + seed + schema + algorithm version."""
     from ncgrasp import models
 
     pp = params.to_dict()
     pp.pop("time_budget_s")  # how long we may wait does not change the grasps
     blob = json.dumps({"mesh": mesh_sha, "hand": _file_sha(models.hand_sdf_path()), "planner": planner,
-                       "params": pp, "n_grasps": int(n_grasps), "seed": int(seed),
-                       "schema": SCHEMA_VERSION, "algorithm": ALGORITHM_VERSION}, sort_keys=True, default=str)
+                       "params": pp, "planner_params": planner_defaults(planner), "n_grasps": int(n_grasps),
+                       "seed": int(seed), "schema": SCHEMA_VERSION, "algorithm": ALGORITHM_VERSION},
+                      sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
