@@ -33,7 +33,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help="shipped object names or mesh files (default: all five shipped objects)")
     b.add_argument("--scale", type=float, default=1.0,
                    help="multiply mesh files' coordinates by this (0.001 for millimetres; default 1)")
-    b.add_argument("--planners", nargs="+", default=["nc", "random"], choices=["nc", "random"])
+    b.add_argument("--planners", nargs="+", default=["nc", "random"], choices=["nc", "random", "random_topk"])
 
 
 def run(args: argparse.Namespace) -> int:

@@ -18,7 +18,7 @@ from ncgrasp.experiments.errors import UsageError, check_output_file, seed_arg
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--object", required=True, help="shipped object name or path of a mesh file")
-    parser.add_argument("--planner", required=True, choices=["nc", "random"])
+    parser.add_argument("--planner", required=True, choices=["nc", "random", "random_topk"])
     parser.add_argument("--grasps", type=int, default=100, help="valid grasps to find (default 100)")
     parser.add_argument("--seed", type=seed_arg, default=0, help="random seed (default 0)")
     parser.add_argument("--time-budget", type=float, default=120.0, help="stop after this many seconds")
