@@ -61,7 +61,8 @@ def run(args: argparse.Namespace) -> int:
     table = []
     print(f"load average at start: {os.getloadavg()[0]:.2f} (cores: {os.cpu_count()})")
     print(f"{'object':9s} {'planner':9s} {'gen s':>7s} {'total s':>8s} {'gen/rand':>8s} {'tot/rand':>8s} "
-          f"{'cand/grasp':>10s} {'scored/grasp':>12s} {'κ ms/grasp':>10s} {'metrics ms/grasp':>16s}")
+          f"{'cand/grasp':>10s} {'scored/grasp':>12s} {'κ ms/grasp':>10s} {'rank ms/grasp':>13s} "
+          f"{'final ms/grasp':>14s}")
     notes = []
     for name in args.objects:
         obj = resolve_object(name)
@@ -70,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
             ref = make_planner("nc", obj)
             ref.reference_selection = True
             variants.append(("NC ref", ref))
-        t = {label: {k: [] for k in ("gen", "tot", "cand", "scored", "kappa", "metrics", "eval")}
+        t = {label: {k: [] for k in ("gen", "tot", "cand", "scored", "kappa", "rank", "metrics", "eval")}
              for label, _ in variants}
         identical = True
         for r in range(args.repeats):
@@ -86,7 +87,8 @@ def run(args: argparse.Namespace) -> int:
                 d["cand"].append(res.n_candidates / len(res.grasps))
                 d["scored"].append((res.n_evaluated or len(res.grasps)) / len(res.grasps))
                 d["kappa"].append(res.time_kappa_s / len(res.grasps))
-                d["metrics"].append((res.time_evaluate_s - res.time_kappa_s) / len(res.grasps))
+                d["rank"].append(res.time_rank_s / len(res.grasps))
+                d["metrics"].append((res.time_evaluate_s - res.time_kappa_s - res.time_rank_s) / len(res.grasps))
                 d["eval"].append(res.time_evaluate_s)
             if args.reference:
                 identical = identical and _same(runs["NC best"], runs["NC ref"])
@@ -95,12 +97,13 @@ def run(args: argparse.Namespace) -> int:
         for label, _ in variants:
             q = m[label]
             kap = "—" if label == "NC ref" else f"{1e3 * q['kappa']:.2f}"
+            rank = f"{1e3 * q['rank']:.2f}" if label == "NC best" else "—"
             met = "—" if label == "NC ref" else f"{1e3 * q['metrics']:.2f}"
             row = [name, label, f"{q['gen']:.3f}", f"{q['tot']:.3f}", f"{q['gen'] / rd['gen']:.2f}",
-                   f"{q['tot'] / rd['tot']:.2f}", f"{q['cand']:.1f}", f"{q['scored']:.2f}", kap, met]
+                   f"{q['tot'] / rd['tot']:.2f}", f"{q['cand']:.1f}", f"{q['scored']:.2f}", kap, rank, met]
             table.append(row)
             print(f"{name:9s} {label:9s} {row[2]:>7s} {row[3]:>8s} {row[4]:>8s} {row[5]:>8s} {row[6]:>10s} "
-                  f"{row[7]:>12s} {kap:>10s} {met:>16s}")
+                  f"{row[7]:>12s} {kap:>10s} {rank:>13s} {met:>14s}")
         if args.reference:
             fast, ref = m["NC best"], m["NC ref"]
             notes.append(f"{name}: evaluation of the scored configurations, reference {ref['eval']:.2f} s vs fast "
@@ -110,14 +113,15 @@ def run(args: argparse.Namespace) -> int:
                          f"stored grasps identical: {identical}")
     legend = (f"times are medians over {args.repeats} interleaved repeats of N = {args.grasps} grasps (s, one "
               f"process); gen/rand, tot/rand = time / the random planner's; cand/grasp = candidates (NC: edge points) "
-              f"per valid grasp; scored/grasp = configurations scored per stored grasp (best-of-K); κ, metrics = "
-              f"evaluation time per stored grasp")
+              f"per valid grasp; scored/grasp = configurations scored per stored grasp (best-of-K); per stored "
+              f"grasp: κ = κ of all scored configurations' contacts, rank = ranking them (NC L1 hulls and "
+              f"screening), final = the stored grasp's full evaluation (both cones, both ε)")
     load1 = os.getloadavg()[0]
     print(f"load average at end: {load1:.2f}; " + legend)
     for note in notes:
         print(note)
     md = markdown_table(["object", "planner", "gen s", "total s", "gen/random", "total/random", "cand/grasp",
-                         "scored/grasp", "κ ms/grasp", "metrics ms/grasp"], table)
+                         "scored/grasp", "κ ms/grasp", "rank ms/grasp", "final ms/grasp"], table)
     md += (f"\n{legend[0].upper() + legend[1:]}. Load average {load0:.2f} at start, {load1:.2f} at end "
            f"({os.cpu_count()} cores).\n")
     if notes:

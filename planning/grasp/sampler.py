@@ -170,6 +170,7 @@ class PlanResult:
     time_propose_s: float = 0.0      #: the part of time_generate_s spent in propose()
     time_evaluate_s: float = 0.0     #: κ + standard and NC metrics
     time_kappa_s: float = 0.0        #: the part of time_evaluate_s spent computing κ
+    time_rank_s: float = 0.0         #: best-of-K: the part spent ranking configurations (NC hulls, screening)
     message: str = ""
 
     @property
@@ -393,8 +394,10 @@ class GraspSampler(abc.ABC):
             if not good:
                 out.append([])
                 continue
+            tr = time.perf_counter()
             grasps = [self.quality_grasp(mem[2], kappa) for mem, kappa in good]
             best, keys, hull = screened_best(grasps, self.metric)
+            result.time_rank_s += time.perf_counter() - tr
             out.append([(key, mem, kappa, hull if a == best else grasps[a])
                         for a, (key, (mem, kappa)) in enumerate(zip(keys, good))])
         return out
