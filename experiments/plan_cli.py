@@ -24,6 +24,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--time-budget", type=float, default=120.0, help="stop after this many seconds")
     parser.add_argument("--scale", type=float, default=1.0,
                         help="multiply a mesh file's coordinates by this (0.001 for millimetres; default 1)")
+    parser.add_argument("--selection", choices=["best", "first"], default=None,
+                        help="NC planner: best-of-K (default) or the first admissible configuration per point")
     parser.add_argument("--out", required=True, help="output grasp database (.json)")
 
 
@@ -43,7 +45,14 @@ def run(args: argparse.Namespace) -> int:
         obj = resolve_object(args.object, scale=args.scale)
     except MeshError as exc:
         raise UsageError(str(exc)) from None
-    sampler = make_planner(args.planner, obj, PlannerParams(time_budget_s=args.time_budget))
+    if args.selection is not None and args.planner != "nc":
+        raise UsageError("--selection is an option of the NC planner (--planner nc)")
+    nc = None
+    if args.selection is not None:
+        from ncgrasp.planning.grasp.nc_planner import NCParams
+
+        nc = NCParams(selection=args.selection)
+    sampler = make_planner(args.planner, obj, PlannerParams(time_budget_s=args.time_budget), nc=nc)
     result = sampler.plan(args.grasps, args.seed)
     db = GraspDatabase.from_plan(result, sampler, args.seed, obj.name, sampler.obj.sha256)
     try:
