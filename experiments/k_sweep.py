@@ -20,7 +20,7 @@ import os
 import numpy as np
 
 import ncgrasp.models.objects
-from ncgrasp.experiments.errors import UsageError, check_object_names, make_output_dir
+from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_dir, seed_arg
 from ncgrasp.experiments.results_md import markdown_table, write_results
 
 TOP = 10
@@ -31,7 +31,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--k", nargs="+", type=int, default=[8, 12, 16, 24, 32], help="values of K (>= 8)")
     parser.add_argument("--grasps", type=int, default=100)
     parser.add_argument("--repeats", type=int, default=2)
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=seed_arg, default=0)
     parser.add_argument("--out", default="results/k-sweep", metavar="DIR",
                         help="output directory: k-sweep.md (default results/k-sweep)")
 
@@ -50,9 +50,9 @@ def run(args: argparse.Namespace) -> int:
     from ncgrasp.planning.grasp.nc_planner import NCParams
 
     check_object_names(args.objects)
-    if args.grasps < TOP or args.repeats < 1 or any(k < 8 for k in args.k):
-        raise UsageError(f"--grasps must be >= {TOP}, --repeats >= 1 and every --k >= 8")
-    out = make_output_dir(args.out)
+    if not (TOP <= args.grasps <= 100_000 and 1 <= args.repeats <= 100 and all(8 <= k <= 1024 for k in args.k)):
+        raise UsageError(f"--grasps must be in [{TOP}, 100000], --repeats in [1, 100] and every --k in [8, 1024]")
+    out = check_output_dir(args.out)  # created when the results are written
     load0 = os.getloadavg()[0]
     table = []
     print(f"load average at start: {load0:.2f} (cores: {os.cpu_count()})")

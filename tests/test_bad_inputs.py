@@ -131,6 +131,12 @@ CASES = [
     ("hold-test-report-missing", ["hold-test", "--report", "nope", "--out", "h"], ["nope"]),
     ("piece-fill-unknown-object", ["piece-fill", "--objects", "teapot"], ["teapot"]),
     ("piece-fill-out-proc", ["piece-fill", "--objects", "duck", "--out", "/proc/foo"], ["--out", "/proc/foo"]),
+    # the NC planner's best-of-K options (issue 12)
+    ("k-sweep-small-k", ["k-sweep", "--objects", "duck", "--k", "4"], ["--k"]),
+    ("k-sweep-out-proc", ["k-sweep", "--objects", "duck", "--out", "/proc/foo"], ["--out", "/proc/foo"]),
+    ("plan-selection-random", ["plan", "--object", "box", "--planner", "random", "--selection", "first",
+                               "--out", "x.json"], ["--selection"]),
+    ("quality-object-unknown", ["quality", "--input", "good.jsonl", "--object", "teapot"], ["--object"]),
 ]
 
 

@@ -22,6 +22,7 @@ COMMANDS = {
     "fig10": (["fig10", "--grasps", "3", "--objects", "box"], ["fig10"]),
     "bench-planners": (["bench-planners", "--grasps", "2", "--repeats", "1", "--objects", "duck"], ["bench-planners"]),
     "bench-quality": (["bench-quality", "--n", "4", "--workers", "1"], ["bench-quality"]),
+    "k-sweep": (["k-sweep", "--objects", "bottle", "--k", "8", "--grasps", "10", "--repeats", "1"], ["k-sweep"]),
     "bench-kappa": (["bench-kappa", "--points", "3", "--objects", "box"], ["bench-kappa"]),
     "edge-choice": (["edge-choice", "--objects", "duck", "--grasps", "2", "--seeds", "1"], ["edge-choice"]),
     "table2": (["table2", "--objects", "duck", "--trials", "2", "--workers", "1", "--no-progress", *FAKE],
