@@ -32,6 +32,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--grasps", type=int, default=100)
     parser.add_argument("--repeats", type=int, default=2)
     parser.add_argument("--seed", type=seed_arg, default=0)
+    parser.add_argument("--touch", nargs="+", choices=["tip", "side"], default=None,
+                        help="finger-1 touch features of the best-of-K rows (default: NCParams' default)")
     parser.add_argument("--out", default="results/k-sweep", metavar="DIR",
                         help="output directory: k-sweep.md (default results/k-sweep)")
 
@@ -60,7 +62,8 @@ def run(args: argparse.Namespace) -> int:
           f"{'eps top10':>9s} {'FC':>5s} {'V mean':>9s}")
     for name in args.objects:
         obj = resolve_object(name)
-        configs = [("first K=16", NCParams(selection="first"))] + [(f"best K={k}", NCParams(placement_tries=k))
+        touch = {} if args.touch is None else {"touch": tuple(args.touch)}
+        configs = [("first K=16", NCParams(selection="first"))] + [(f"best K={k}", NCParams(placement_tries=k, **touch))
                                                                    for k in args.k]
         planners = [(label, make_planner("nc", obj, nc=nc)) for label, nc in configs]
         times = {label: [] for label, _ in planners}
