@@ -297,7 +297,8 @@ def test_cli_bad_input_exits_2(tmp_path, capsys, argv, message, monkeypatch):
 # --------------------------------------------------------------------------- the pinned diagnostic
 def test_pinned_bound_in_free_space():
     """In the lab (no arm, no bin) only the fingers' torques squeeze the object: every loaded
-    finger sits at (or below) its Jacobian-transpose bound, none is pinned; a doubled torque
+    finger whose joints are off their limits sits at (or below) its Jacobian-transpose bound, none
+    is pinned (a joint resting on its limit adds the limit's reaction); a doubled torque
     limit lowers every ratio; without motor torque only the joints' damping is left, far
     below the forces."""
     from ncgrasp.station.hold.protocol import close
@@ -309,14 +310,26 @@ def test_pinned_bound_in_free_space():
     lab = HoldLab(sc)
     probe = PinnedProbe(lab.plant, lab.scene_graph, lab.hand)
     checked = 0
-    for rec in load_database(sc).grasps[:3]:
+
+    def off_limits(finger: int) -> bool:
+        """No joint of the finger rests on a joint limit (whose reaction, not a torque, would add force)."""
+        for j in (1, 2, 3):
+            joint = lab.plant.GetJointByName(f"finger{finger + 1}_joint{j}", lab.hand)
+            q = joint.GetOnePosition(lab.plant_context)
+            if min(q - joint.position_lower_limits()[0], joint.position_upper_limits()[0] - q) < 0.02:
+                return False
+        return True
+
+    for rec in load_database(sc).grasps[:6]:
+        if checked >= 3:
+            break
         close(lab, rec)
         tau = lab.physics.torque_limit
         rows = probe.evaluate(lab.plant_context, tau)
         doubled = probe.evaluate(lab.plant_context, 2 * tau)
         no_motor = probe.evaluate(lab.plant_context, 0.0)
-        for r, r2, r0 in zip(rows, doubled, no_motor):
-            if r["force"] > 1.0:
+        for finger, (r, r2, r0) in enumerate(zip(rows, doubled, no_motor)):
+            if r["force"] > 1.0 and off_limits(finger):
                 checked += 1
                 assert 0.5 < r["ratio"] < PINNED_FACTOR, rows
                 assert r2["ratio"] < 0.8 * r["ratio"]
