@@ -126,5 +126,6 @@ def test_table1_reports_the_generation_ceiling(tmp_path):
     rd = t1["results"]["doralogo"]["random"]["runs"][0]
     assert 0.0 < nc["time_propose_s"] < nc["time_generate_s"]
     ceiling = float(re.search(r"doralogo NC closing [0-9.]+ s → random/NC \(generation\) ≤ ([0-9.]+)×", md).group(1))
-    assert ceiling == pytest.approx(rd["time_generate_s"] / (nc["time_generate_s"] - nc["time_propose_s"]), rel=0.01)
+    # the line prints two decimals, so it agrees with the recorded times to 0.005 (plus 1 %)
+    assert ceiling == pytest.approx(rd["time_generate_s"] / (nc["time_generate_s"] - nc["time_propose_s"]), rel=0.01, abs=0.005)
     assert ceiling >= rd["time_generate_s"] / nc["time_generate_s"]
