@@ -104,6 +104,73 @@ def test_the_convex_hull_would_fill_the_concavities():
         assert np.all(_inside_hull(hull, np.array(objects.info(name).concavity_probes)))
 
 
+#: the pieces' union must lie within this of the mesh at every concave-edge point (m)
+FILL_TOLERANCE = 0.0005
+#: spacing of the points checked along each concave edge (m)
+EDGE_POINT_SPACING = 0.0005
+
+
+def _concave_edge_points(mesh) -> np.ndarray:
+    """Points every <= EDGE_POINT_SPACING along the concave edges the NC planner finds, (n, 3)."""
+    from planning import curvature
+    from planning.nc_planner import NCParams
+
+    edges = curvature.concave_edges(mesh, NCParams().concave_angle)
+    pts = [a + np.linspace(0.0, 1.0, max(2, int(np.ceil(np.linalg.norm(b - a) / EDGE_POINT_SPACING)) + 1))[:, None]
+           * (b - a) for a, b in edges.points]
+    return np.vstack(pts) if pts else np.zeros((0, 3))
+
+
+def _union_fill(hulls: list[ConvexHull], points: np.ndarray) -> np.ndarray:
+    """Signed depth of points in the union of convex pieces, (n,) m.
+
+    Inside: the largest depth inside one piece (the smallest distance to that
+    piece's facet planes, exact for a convex piece), > 0: how far the pieces
+    fill space beyond a surface point. Outside every piece: minus the exact
+    distance to the nearest piece (the pieces fall short of the surface).
+    """
+    from planning.mesh_geometry import closest_points
+
+    depth = np.max([-(points @ h.equations[:, :3].T + h.equations[:, 3]).max(axis=1) for h in hulls], axis=0)
+    out = np.flatnonzero(depth < 0)
+    if len(out):
+        dist = [closest_points(trimesh.Trimesh(h.points, h.simplices, process=False), points[out])[1]
+                for h in hulls]
+        depth[out] = -np.min(dist, axis=0)
+    return depth
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_pieces_lie_on_the_mesh_at_every_concave_edge(name):
+    """Collision pieces keep the concavities where the NC planner places finger 1.
+
+    At every point of every concave edge (the planner's ConcaveEdges, points
+    0.5 mm apart) the union of the convex pieces neither fills the concavity
+    (depth inside <= FILL_TOLERANCE) nor falls short of the surface (distance
+    outside <= FILL_TOLERANCE). An object without concave edges must be one
+    the models call convex.
+    """
+    mesh = _load(name)
+    points = _concave_edge_points(mesh)
+    if len(points) == 0:
+        assert not objects.info(name).concave, f"{name}: concave object without concave edges"
+        return
+    fill = _union_fill(_pieces(name), points)
+    worst = int(np.argmax(np.abs(fill)))
+    assert np.all(np.abs(fill) <= FILL_TOLERANCE), (
+        f"{name}: pieces {1000 * fill[worst]:+.2f} mm at concave-edge point {points[worst]} "
+        f"({np.count_nonzero(np.abs(fill) > FILL_TOLERANCE)} of {len(points)} points beyond "
+        f"{1000 * FILL_TOLERANCE} mm)")
+
+
+@pytest.mark.parametrize("name", CONCAVE)
+def test_fill_check_catches_a_filled_concavity(name):
+    """Negative control: the convex hull as the only piece fills the concave edges by millimetres."""
+    mesh = _load(name)
+    fill = _union_fill([ConvexHull(mesh.vertices)], _concave_edge_points(mesh))
+    assert fill.max() > 2 * FILL_TOLERANCE, name
+
+
 @pytest.mark.parametrize("name", CONVEX)
 def test_convex_controls_are_one_piece_without_probes(name):
     info = objects.info(name)

@@ -5,9 +5,17 @@ Three stages per object (``python -m ncgrasp.models.objects.generate``):
 1. **mesh**: the solid from :mod:`ncgrasp.models.objects.shapes` (manifold3d CSG) is
    written as ``<name>/<name>.obj`` (double precision, watertight, outward
    winding, metres, object frame O);
-2. **decomposition**: CoACD (fixed seed and parameters, :data:`COACD_PARAMS`)
-   splits a concave mesh into convex pieces; a convex object is its own single
-   piece (its convex hull). Pieces are written as ``collision_XX.obj``;
+2. **decomposition** into convex pieces, written as ``collision_XX.obj``
+   (the method per object is recorded in ``MANIFEST.json``):
+
+   - ``constructive``: the shape's own convex parts
+     (:attr:`models.objects.shapes.Shape.parts`, e.g. the primitives of a CSG
+     union), checked to be convex and to union to exactly the solid. The
+     pieces then lie ON the mesh everywhere, concave edges included (no
+     filled concavity);
+   - ``hull``: a convex object is its own single piece (its convex hull);
+   - ``coacd``: otherwise CoACD (fixed seed and parameters,
+     :data:`COACD_PARAMS`) splits the concave mesh approximately;
 3. **SDF + info**: mass properties from the mesh and the stated density
    (:data:`ncgrasp.models.objects.shapes.DENSITIES`), the SDF (visual = the mesh,
    collision = the pieces, declared convex) and ``objects.json``.
@@ -125,18 +133,67 @@ def _hull_piece(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return verts, faces
 
 
-def decompose(name: str, mesh: trimesh.Trimesh, concave: bool) -> list[tuple[np.ndarray, np.ndarray]]:
-    """Stage 2: convex pieces (list of (vertices (n, 3), faces (m, 3))), each a convex hull."""
-    if not concave:
+#: relative volume tolerance of the constructive parts' checks (convex; union = solid)
+PARTS_VOLUME_RTOL = 1e-6
+
+
+def constructive_pieces(name: str, shape: shapes.Shape) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The convex hulls of a shape's constructive parts, after checking them.
+
+    Each part must be convex (its volume equals its hull's) and the parts'
+    union must be the solid (no volume of either outside the other), both to
+    :data:`PARTS_VOLUME_RTOL` of the solid's volume.
+
+    Raises
+    ------
+    RuntimeError
+        When a check fails (the shape's parts are wrong).
+    """
+    from manifold3d import Manifold, OpType
+
+    tol = PARTS_VOLUME_RTOL * shape.solid.volume()
+    pieces = []
+    for k, part in enumerate(shape.parts):
+        verts = np.asarray(part.to_mesh64().vert_properties)[:, :3].astype(float)
+        if abs(ConvexHull(verts).volume - part.volume()) > tol:
+            raise RuntimeError(f"{name}: constructive part {k} is not convex")
+        pieces.append(_hull_piece(verts))
+    union = Manifold.batch_boolean(list(shape.parts), OpType.Add)
+    extra, missing = (union - shape.solid).volume(), (shape.solid - union).volume()
+    if extra > tol or missing > tol:
+        raise RuntimeError(f"{name}: the constructive parts' union differs from the solid "
+                           f"(+{extra:.3g} / -{missing:.3g} m^3)")
+    return pieces
+
+
+def decomposition_method(shape: shapes.Shape) -> str:
+    """``constructive`` (the shape's parts), ``hull`` (a convex shape) or ``coacd``."""
+    if shape.parts:
+        return "constructive"
+    return "coacd" if shape.concave else "hull"
+
+
+def decompose(name: str, mesh: trimesh.Trimesh, shape: shapes.Shape) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Stage 2: convex pieces (list of (vertices (n, 3), faces (m, 3))), each a convex hull,
+    by :func:`decomposition_method`."""
+    method = decomposition_method(shape)
+    if method == "constructive":
+        pieces = constructive_pieces(name, shape)
+    elif method == "hull":
         return [_hull_piece(np.asarray(mesh.vertices))]
+    else:
+        pieces = _coacd_pieces(mesh)
+    # Order pieces deterministically (by centroid) so file names are stable.
+    pieces.sort(key=lambda p: tuple(np.round(p[0].mean(axis=0), 6)))
+    return pieces
+
+
+def _coacd_pieces(mesh: trimesh.Trimesh) -> list[tuple[np.ndarray, np.ndarray]]:
     import coacd
 
     coacd.set_log_level("error")
     parts = coacd.run_coacd(coacd.Mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces)), **COACD_PARAMS)
-    pieces = [_hull_piece(np.asarray(v, float)) for v, _ in parts]
-    # Order pieces deterministically (by centroid) so file names are stable.
-    pieces.sort(key=lambda p: tuple(np.round(p[0].mean(axis=0), 6)))
-    return pieces
+    return [_hull_piece(np.asarray(v, float)) for v, _ in parts]
 
 
 def union_volume(pieces: list[tuple[np.ndarray, np.ndarray]]) -> float:
@@ -257,6 +314,7 @@ def generate(out: Path = DEFAULT_OUT, only: list[str] | None = None,
     infos = json.loads(info_path.read_text()) if (only and info_path.exists()) else {}
     manifest = json.loads(manifest_path.read_text()) if (only and manifest_path.exists()) else {}
     files = manifest.get("files", {})
+    methods = manifest.get("decomposition", {})
     for name in selected:
         mesh, shape = build_mesh(name)
         if reuse_pieces_from is not None:
@@ -265,7 +323,7 @@ def generate(out: Path = DEFAULT_OUT, only: list[str] | None = None,
             if not pieces:
                 raise FileNotFoundError(f"no convex pieces in {src}")
         else:
-            pieces = decompose(name, mesh, shape.concave)
+            pieces = decompose(name, mesh, shape)
         odir = out / name
         tmp = Path(tempfile.mkdtemp(dir=out, prefix=f".{name}."))
         try:
@@ -284,6 +342,7 @@ def generate(out: Path = DEFAULT_OUT, only: list[str] | None = None,
             shutil.rmtree(tmp, ignore_errors=True)
             raise
         infos[name] = info
+        methods[name] = decomposition_method(shape)
         for key in [k for k in files if k.startswith(f"{name}/")]:
             del files[key]
         for p in sorted(odir.iterdir()):
@@ -292,6 +351,7 @@ def generate(out: Path = DEFAULT_OUT, only: list[str] | None = None,
     info_path.write_text(json.dumps(infos, indent=1, sort_keys=True) + "\n", encoding="utf-8")
     manifest = {
         "generator": "models/objects/generate.py",
+        "decomposition": {n: methods[n] for n in object_names() if n in methods},
         "coacd_params": COACD_PARAMS,
         "coacd_version": _version("coacd"),
         "manifold3d_version": _version("manifold3d"),

@@ -1,10 +1,13 @@
 """Constructive geometry of the five test objects (manifold3d CSG).
 
 Each builder returns a :class:`manifold3d.Manifold` in the object frame O
-(metres; origin at the centre of the footprint on the resting face, +z up)
-and the concavity probe points of the object. A probe lies in a concave
-region: outside the solid but inside its convex hull, so a collision
-geometry that "fills" the concavity (like the convex hull would) contains it.
+(metres; origin at the centre of the footprint on the resting face, +z up),
+the concavity probe points of the object and, where the construction gives
+them, its *convex parts*: convex solids whose union is exactly the object
+(the primitives a CSG union was made of, or slabs of a solid of revolution
+cut at its concave creases). A probe lies in a concave region: outside the
+solid but inside its convex hull, so a collision geometry that "fills" the
+concavity (like the convex hull would) contains it.
 
 Only :mod:`ncgrasp.models.objects.generate` imports this module (it needs the
 ``models`` extra: manifold3d).
@@ -32,11 +35,17 @@ class Shape:
         Points p_OP in the concavities [m] (empty for convex objects).
     concave : bool
         Whether the object is meant to have negative-curvature regions.
+    parts : tuple of Manifold
+        Convex solids whose union is ``solid`` (its constructive convex
+        decomposition, checked by :mod:`models.objects.generate`); empty for
+        a convex solid (its hull is its one piece) and when the construction
+        gives none (the generator then runs CoACD).
     """
 
     solid: Manifold
     probes: tuple[tuple[float, float, float], ...]
     concave: bool
+    parts: tuple[Manifold, ...] = ()
 
 
 def _ellipsoid(center, semi_axes, segments: int = SEGMENTS) -> Manifold:
@@ -48,6 +57,7 @@ def duck() -> Shape:
 
     Concavity: the neck, a 1 cm tall waist (radius 12 mm) between the body
     (top at z ~ 45 mm) and the head (sphere r = 21 mm centred at z = 72 mm).
+    Convex parts: the five primitives, each cut at z = 0.
     """
     body_c = (0.0, 0.0, 0.021)
     body = _ellipsoid(body_c, (0.045, 0.032, 0.027), 64)
@@ -55,17 +65,21 @@ def duck() -> Shape:
     head = _ellipsoid((0.024, 0.0, 0.072), (0.021, 0.021, 0.021), SEGMENTS)
     beak = _ellipsoid((0.046, 0.0, 0.067), (0.014, 0.010, 0.005), 32)
     tail = _ellipsoid((-0.042, 0.0, 0.033), (0.012, 0.009, 0.009), 32)
-    solid = Manifold.batch_boolean([body, neck, head, beak, tail], _union())
+    primitives = [body, neck, head, beak, tail]
+    solid = Manifold.batch_boolean(primitives, _union())
     solid = solid.trim_by_plane((0.0, 0.0, 1.0), 0.0)  # flat bottom at z = 0
+    parts = tuple(p.trim_by_plane((0.0, 0.0, 1.0), 0.0) for p in primitives)
     probes = ((0.022, 0.0165, 0.050), (0.022, -0.0165, 0.050))
-    return Shape(solid, probes, True)
+    return Shape(solid, probes, True, parts)
 
 
 def bottle() -> Shape:
     """A bottle: cylinder body, rounded shoulder, neck (r = 12 mm) and a cap ring (r = 16 mm).
 
     Concavity: the neck between the shoulder (z < 88 mm) and the cap ring
-    (z > 102 mm).
+    (z > 102 mm). Convex parts: the slabs below the neck, of the neck and of
+    the cap ring (cut at the concave creases z = 88 mm and z = 102 mm; the
+    profile's radius is a concave function of z within each slab).
     """
     r_body, r_neck, r_cap = 0.030, 0.012, 0.016
     z_shoulder, z_neck, z_cap0, z_cap1 = 0.064, 0.088, 0.102, 0.114
@@ -78,8 +92,10 @@ def bottle() -> Shape:
     # revolve() sweeps the cross-section's (x, y) = (r, z) about the y axis and
     # puts it along z; it yields the solid of revolution about z.
     solid = Manifold.revolve(xsec, 64)
+    cuts = (z_neck, z_cap0)
+    parts = tuple(_slab(solid, lo, hi) for lo, hi in zip((None, *cuts), (*cuts, None)))
     probes = ((0.0165, 0.0, 0.095), (-0.0165, 0.0, 0.095), (0.0, 0.0165, 0.095))
-    return Shape(solid, probes, True)
+    return Shape(solid, probes, True, parts)
 
 
 #: DoraLogo dimensions [m]: an eight (two overlapping discs) with a rim around its middle
@@ -104,18 +120,23 @@ def doralogo() -> Shape:
     Concavities (negative curvature): the step where the rim's top meets the upper
     body (a horizontal inner corner all around, open upwards; the one under the rim
     opens downwards), and the vertical inner corners at the waist (x = 0) of the
-    upper body, the rim and the lower body.
+    upper body, the rim and the lower body. Convex parts: per lobe, its disc of the
+    body and its disc of the rim (four cylinders).
     """
     d = DORALOGO
     body = Manifold.extrude(_eight(d["body_radius"], d["lobe_offset"]), d["height"])
     rim = Manifold.extrude(_eight(d["rim_radius"], d["lobe_offset"]), d["rim_top"] - d["rim_bottom"])
     solid = (body + rim.translate((0.0, 0.0, d["rim_bottom"]))).refine_to_length(0.010)
+    parts = tuple(Manifold.extrude(CrossSection.circle(r, 96).translate((x, 0.0)), h).translate((0.0, 0.0, z0))
+                  for r, h, z0 in ((d["body_radius"], d["height"], 0.0),
+                                   (d["rim_radius"], d["rim_top"] - d["rim_bottom"], d["rim_bottom"]))
+                  for x in (-d["lobe_offset"], d["lobe_offset"]))
     waist = float(np.sqrt(d["body_radius"] ** 2 - d["lobe_offset"] ** 2))   # half-width at x = 0
     z_up = 0.5 * (d["rim_top"] + d["height"])
     probes = ((0.0, waist + 0.004, z_up), (0.0, -waist - 0.004, z_up),
               (-d["lobe_offset"] - d["body_radius"] - 0.002, 0.0, d["rim_top"] + 0.001),
               (d["lobe_offset"] + d["body_radius"] + 0.002, 0.0, d["rim_bottom"] - 0.001))
-    return Shape(solid, probes, True)
+    return Shape(solid, probes, True, parts)
 
 
 def box() -> Shape:
@@ -128,6 +149,15 @@ def cylinder() -> Shape:
     """A cylinder r = 30 mm, height 90 mm (convex control object)."""
     solid = Manifold.cylinder(0.090, 0.030, 0.030, 64).refine_to_length(0.010)
     return Shape(solid, (), False)
+
+
+def _slab(solid: Manifold, z_lo: float | None, z_hi: float | None) -> Manifold:
+    """The part of ``solid`` with z_lo <= z <= z_hi (None = unbounded)."""
+    if z_lo is not None:
+        solid = solid.trim_by_plane((0.0, 0.0, 1.0), z_lo)
+    if z_hi is not None:
+        solid = solid.trim_by_plane((0.0, 0.0, -1.0), -z_hi)
+    return solid
 
 
 def _union():
