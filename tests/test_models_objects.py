@@ -112,8 +112,8 @@ EDGE_POINT_SPACING = 0.0005
 
 def _concave_edge_points(mesh) -> np.ndarray:
     """Points every <= EDGE_POINT_SPACING along the concave edges the NC planner finds, (n, 3)."""
-    from planning import curvature
-    from planning.nc_planner import NCParams
+    from ncgrasp.planning.metric import curvature
+    from ncgrasp.planning.grasp.nc_planner import NCParams
 
     edges = curvature.concave_edges(mesh, NCParams().concave_angle)
     pts = [a + np.linspace(0.0, 1.0, max(2, int(np.ceil(np.linalg.norm(b - a) / EDGE_POINT_SPACING)) + 1))[:, None]
@@ -129,7 +129,7 @@ def _union_fill(hulls: list[ConvexHull], points: np.ndarray) -> np.ndarray:
     fill space beyond a surface point. Outside every piece: minus the exact
     distance to the nearest piece (the pieces fall short of the surface).
     """
-    from planning.mesh_geometry import closest_points
+    from ncgrasp.planning.grasp.mesh_geometry import closest_points
 
     depth = np.max([-(points @ h.equations[:, :3].T + h.equations[:, 3]).max(axis=1) for h in hulls], axis=0)
     out = np.flatnonzero(depth < 0)

@@ -9,7 +9,7 @@ Three stages per object (``python -m ncgrasp.models.objects.generate``):
    (the method per object is recorded in ``MANIFEST.json``):
 
    - ``constructive``: the shape's own convex parts
-     (:attr:`models.objects.shapes.Shape.parts`, e.g. the primitives of a CSG
+     (:attr:`ncgrasp.models.objects.shapes.Shape.parts`, e.g. the primitives of a CSG
      union), checked to be convex and to union to exactly the solid. The
      pieces then lie ON the mesh everywhere, concave edges included (no
      filled concavity);

@@ -37,7 +37,7 @@ class Shape:
         Whether the object is meant to have negative-curvature regions.
     parts : tuple of Manifold
         Convex solids whose union is ``solid`` (its constructive convex
-        decomposition, checked by :mod:`models.objects.generate`); empty for
+        decomposition, checked by :mod:`ncgrasp.models.objects.generate`); empty for
         a convex solid (its hull is its one piece) and when the construction
         gives none (the generator then runs CoACD).
     """
