@@ -79,6 +79,7 @@ RANGES: dict[str, tuple[float, float, bool]] = {
     "hand.guarded.squeeze_torque": (0.0, 10.0, False),
     "hand.guarded.squeeze_friction": (0.0, 5.0, True),
     "hand.guarded.squeeze_ramp": (0.0, 10.0, False),
+    "hand.guarded.squeeze_hold_kp": (0.0, 1e3, False),
     "hand.guarded.steady_tolerance": (0.0, 100.0, True),
     "hand.guarded.steady_time": (0.0, 10.0, True),
     "hand.guarded.timeout": (0.0, 60.0, True),
@@ -204,7 +205,9 @@ class GuardedClosing:
     the same finger reports ``contact_threshold``; once every finger touches,
     the balanced squeeze torques (a grasp-force optimisation on the planned
     contacts, joint torques bounded by ``squeeze_torque``, friction
-    ``squeeze_friction``) ramp in over ``squeeze_ramp``; closing ends when the
+    ``squeeze_friction``) ramp in over ``squeeze_ramp`` while the latched joints'
+    position stiffness goes from ``track_kp`` to ``squeeze_hold_kp`` (0: the squeeze
+    torque alone presses, no spring pulls the finger back to where it touched); closing ends when the
     tactile forces stay within ``steady_tolerance`` for ``steady_time``, or at
     ``timeout``.
     """
@@ -218,6 +221,7 @@ class GuardedClosing:
     squeeze_torque: float
     squeeze_friction: float
     squeeze_ramp: float
+    squeeze_hold_kp: float
     steady_tolerance: float
     steady_time: float
     timeout: float
@@ -226,7 +230,7 @@ class GuardedClosing:
         for name in ("close_speed", "creep_speed", "contact_threshold", "track_kp", "squeeze_friction",
                      "steady_tolerance", "steady_time", "timeout"):
             _positive(f"hand.guarded.{name}", getattr(self, name))
-        for name in ("creep_band", "track_kd", "squeeze_torque", "squeeze_ramp"):
+        for name in ("creep_band", "track_kd", "squeeze_torque", "squeeze_ramp", "squeeze_hold_kp"):
             _nonneg(f"hand.guarded.{name}", getattr(self, name))
         if self.creep_speed > self.close_speed:
             raise ScenarioError("hand.guarded.creep_speed must be <= hand.guarded.close_speed")

@@ -19,7 +19,8 @@
   at once (or every joint is latched or at the end of its reference), the
   squeeze torques (``squeeze_1..n``, a balanced set from
   :mod:`ncgrasp.station.closing.squeeze`) ramp in over ``squeeze_ramp`` on the latched
-  joints. Closing is *done* when, after the ramp, no flange's normal force
+  joints, while their position stiffness goes from ``track_kp`` to
+  ``squeeze_hold_kp`` (0: the squeeze torque alone presses). Closing is *done* when, after the ramp, no flange's normal force
   changed by more than ``steady_tolerance`` for ``steady_time``, or at
   ``timeout``. The driver keeps holding and squeezing until the command
   returns to ``guarded = 0``.
@@ -77,6 +78,7 @@ class GuardedParams:
     track_kp: float
     track_kd: float
     squeeze_ramp: float
+    squeeze_hold_kp: float
     steady_tolerance: float
     steady_time: float
     timeout: float
@@ -94,7 +96,7 @@ class GuardedParams:
         g = hand.guarded
         return GuardedParams(n_fingers, joints_per_finger, hand.kp, hand.kd, g.close_speed, g.creep_speed,
                              g.creep_band, hand.close_overshoot, g.contact_threshold, g.track_kp, g.track_kd,
-                             g.squeeze_ramp, g.steady_tolerance, g.steady_time, g.timeout,
+                             g.squeeze_ramp, g.squeeze_hold_kp, g.steady_tolerance, g.steady_time, g.timeout,
                              tuple(float(u) for u in upper), tuple(float(d) for d in damping), float(period))
 
 
@@ -240,7 +242,8 @@ class GuardedHandDriver(LeafSystem):
         if x[_T_ALL] >= 0:
             ramp = max(p.squeeze_ramp, 1e-9)
             scale = min(max((context.get_time() - x[_T_ALL]) / ramp, 0.0), 1.0)
-        hold = p.track_kp * (q_latch - q) - p.track_kd * v + scale * cmd[1:]
+        hold_kp = (1.0 - scale) * p.track_kp + scale * p.squeeze_hold_kp
+        hold = hold_kp * (q_latch - q) - p.track_kd * v + scale * cmd[1:]
         tau = np.where(latched > 0.5, hold, track)
         output.SetFromVector(np.clip(tau, -limit, limit))
 
