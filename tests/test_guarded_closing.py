@@ -149,6 +149,20 @@ def test_guarded_closing_is_deterministic(block_run):
 
 
 @pytest.mark.slow
+def test_pd_trial_closes_for_close_time():
+    """The PD closing (no longer the default) still runs a trial: no squeeze, the lift
+    starts ``hand.close_time`` after the closing started."""
+    from ncgrasp.station.trial import run_trial
+
+    sc = load_scenario(None, ["object_name=box", "planner=random", "object.drop_orientation=upright",
+                              "selection.max_approach_z=-0.9", "hand.closing=pd"])
+    d = run_trial(sc, 0).to_dict()
+    assert d["outcome"] != "error", d["diagnostics"]
+    assert d["closing"] is None
+    assert d["phases"]["closed"] - d["phases"]["close"] == pytest.approx(sc.hand.close_time, abs=1e-9)
+
+
+@pytest.mark.slow
 def test_guarded_trial_lifts_when_the_closing_is_done():
     """A trial under ``hand.closing=guarded``: the closing's squeeze is recorded, the hand
     lifts when the driver reports done (before the timeout, re-timing the pick), and the

@@ -78,7 +78,7 @@ hand:
   close_overshoot: 0.6    # rad, closing target = q_hand + this (so the torque limit, not the target, sets the force)
   close_time: 0.5         # s allowed for closing before lifting
   open_time: 0.5          # s allowed for opening at the tray
-  closing: pd             # how the hand closes on a grasp: pd (soft PD to q_hand + close_overshoot for close_time) | guarded (sensor-guarded, below)
+  closing: guarded        # how the hand closes on a grasp: guarded (sensor-guarded, below; more faithful by the hold test: docs/results/hold_test.md) | pd (soft PD to q_hand + close_overshoot for close_time)
   guarded:                # the sensor-guarded closing (station/closing), as the real hand closes on its tactile sensors
     close_speed: 0.15       # rad/s, joint reference speed from the pre-shape until creep_band before the planned angles (all joints arrive together); contacts come early too, so it is the impact speed (1 rad/s: 17 N flange transients)
     creep_speed: 0.15       # rad/s, ... within creep_band and beyond the planned angles (up to close_overshoot): fingertip ~1.3 cm/s at impact
