@@ -253,7 +253,8 @@ def test_cli_small_run_outputs(tmp_path, capsys):
 
     out = tmp_path / "hold"
     rc = main(["hold-test", "--object", "bottle", "--planner", "random", "--grasps", "1", "--seed", "0",
-               "--out", str(out), "--set", _db_override("bottle", "random"), "--no-progress", "--bench",
+               "--out", str(out), "--set", _db_override("bottle", "random"), "--set", "hand.closing=pd",
+               "--no-progress", "--bench",
                "--name", "hold-smoke"])
     assert rc == 0
     rows = [json.loads(line) for line in (out / "hold.jsonl").read_text().splitlines()]
