@@ -47,6 +47,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "docs-sync": ("ncgrasp.experiments.docs_sync", "copy results Markdown files into docs/results pages between their markers"),
     "hold-test": ("ncgrasp.experiments.hold_test_cli", "hold-test lab: close the station's hand on database grasps in free space, load in 14 directions"),
     "piece-fill": ("ncgrasp.experiments.piece_fill_cli", "depth of the convex collision pieces at concave edges and database contacts"),
+    "compare-runs": ("ncgrasp.experiments.compare_runs", "compare two campaigns' trials field by field (wall-clock fields aside)"),
 }
 
 
