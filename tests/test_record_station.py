@@ -29,10 +29,6 @@ def _cfg(out, record, workers):
 
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
-    try:
-        from ncgrasp.station.trial import run_trial  # noqa: F401
-    except Exception as exc:  # noqa: BLE001
-        pytest.skip(f"ncgrasp.station.trial is not available ({type(exc).__name__}: {exc})")
     rec_out = tmp_path_factory.mktemp("recorded")
     # recorded on one worker (each Meshcat rig reused by a second trial), plain on two
     # (fresh rigs): equal rows also mean a rig's history does not leak into a trial
