@@ -42,7 +42,7 @@ def run(args: argparse.Namespace) -> int:
     import trimesh
 
     from ncgrasp.planning.metric.curvature import DEFAULT_H, mesh_kappa, mesh_kappa_batch
-    from ncgrasp.planning.grasp.grasp_cache import resolve_object
+    from ncgrasp.planning.grasp.database_cache import resolve_object
     from ncgrasp.planning.grasp.mesh_geometry import closest_points
     from ncgrasp.planning.metric.mesh_section import section_kappa
     from ncgrasp.planning.metric.section_batch import section_kappa_one

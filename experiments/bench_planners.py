@@ -92,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
 def _time_planners(args: argparse.Namespace, name: str) -> tuple[dict, bool]:
     """label -> median of each time over the repeats (variants interleaved), and whether
     the fast and the reference NC evaluation stored identical grasps (``--reference``)."""
-    from ncgrasp.planning.grasp.grasp_cache import make_planner, resolve_object
+    from ncgrasp.planning.grasp.database_cache import make_planner, resolve_object
     from ncgrasp.planning.grasp.nc_planner import NCParams
 
     obj = resolve_object(name)

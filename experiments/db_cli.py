@@ -38,7 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     import ncgrasp.models.objects as mo
-    from ncgrasp.planning.grasp import grasp_cache
+    from ncgrasp.planning.grasp import database_cache
     from ncgrasp.planning.grasp.mesh_checks import MeshError
 
     if args.grasps < 1:
@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     objects = {}
     for name in args.objects or mo.names():  # every input is checked before the first build
         try:
-            obj = grasp_cache.resolve_object(name, scale=args.scale)
+            obj = database_cache.resolve_object(name, scale=args.scale)
         except MeshError as exc:
             raise UsageError(str(exc)) from None
         if obj.name in objects:
@@ -59,11 +59,11 @@ def run(args: argparse.Namespace) -> int:
         for planner in args.planners:
             t0 = time.perf_counter()
             if args.out is None:
-                db = grasp_cache.get_or_build(given, planner, n_grasps=args.grasps, seed=args.seed,
+                db = database_cache.get_or_build(given, planner, n_grasps=args.grasps, seed=args.seed,
                                               scale=args.scale)
                 where = "cache"
             else:
-                db = grasp_cache.build(obj, planner, n_grasps=args.grasps, seed=args.seed)
+                db = database_cache.build(obj, planner, n_grasps=args.grasps, seed=args.seed)
                 where = str(db.save(make_output_dir(args.out) / f"{name}_{planner}.json"))
             msg = db.header.stats.get("message", "")
             print(f"{name:9s} {planner:7s} {len(db):4d} grasps ({db.header.status}) "

@@ -59,7 +59,7 @@ def edge_rates(planner, points_per_edge: int, seed: int = 0) -> np.ndarray:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ncgrasp.planning.grasp.grasp_cache import resolve_object
+    from ncgrasp.planning.grasp.database_cache import resolve_object
     from ncgrasp.planning.grasp.nc_planner import NCParams, NCPlanner
 
     if args.grasps < 1 or args.seeds < 1 or args.edge_rates < 0:

@@ -47,7 +47,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def collect(objects, n_grasps: int, seed: int) -> dict:
     """{object: {planner: {"status", "message", "grasps": [{standard: {...}, expanded: {...}}]}}}."""
-    from ncgrasp.planning.grasp.grasp_cache import make_planner, resolve_object
+    from ncgrasp.planning.grasp.database_cache import make_planner, resolve_object
 
     data = {}
     for name in objects:

@@ -48,7 +48,7 @@ def _row(res) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ncgrasp.planning.grasp.grasp_cache import make_planner, resolve_object
+    from ncgrasp.planning.grasp.database_cache import make_planner, resolve_object
     from ncgrasp.planning.grasp.nc_planner import NCParams
 
     check_object_names(args.objects)

@@ -43,7 +43,7 @@ def fill_rows(objects, planners, n_grasps: int) -> list[tuple[str, str, dict]]:
     database contacts (all fingers, then finger 1, 2, 3)."""
     import numpy as np
 
-    from ncgrasp.planning.grasp import grasp_cache
+    from ncgrasp.planning.grasp import database_cache
     from ncgrasp.planning.grasp.piece_fill import depth_in_pieces, fill_summary, object_concave_edge_fill, object_piece_planes
 
     rows = []
@@ -51,7 +51,7 @@ def fill_rows(objects, planners, n_grasps: int) -> list[tuple[str, str, dict]]:
         planes = object_piece_planes(name)
         rows.append((name, "concave-edge points", object_concave_edge_fill(name).summary(OVER_M)))
         for planner in planners:
-            db = grasp_cache.get_or_build(name, planner, n_grasps=n_grasps)
+            db = database_cache.get_or_build(name, planner, n_grasps=n_grasps)
             contacts = [c for g in db.grasps for c in g.contacts]
             if not contacts:
                 rows.append((name, f"{planner} contacts", fill_summary(np.zeros(0), OVER_M)))

@@ -3,7 +3,7 @@
     ncgrasp plan --object bottle --planner nc --grasps 100 --seed 0 --out bottle_nc.json
 
 Prints the number of grasps found, the wall time and grasps/s (generation and
-evaluation separately), and writes a grasp database (``ncgrasp.planning.grasp.grasp_db``).
+evaluation separately), and writes a grasp database (``ncgrasp.planning.grasp.database``).
 A bad mesh (missing, unreadable, not watertight, NaN, empty, degenerate, or
 a size the hand cannot grasp: largest extent outside 5 mm to 0.5 m) exits
 with status 2 and one line on stderr; ``--scale 0.001`` reads a mesh written
@@ -30,8 +30,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ncgrasp.planning.grasp.grasp_cache import make_planner, resolve_object
-    from ncgrasp.planning.grasp.grasp_db import GraspDatabase
+    from ncgrasp.planning.grasp.database_cache import make_planner, resolve_object
+    from ncgrasp.planning.grasp.database import GraspDatabase
     from ncgrasp.planning.grasp.mesh_checks import MeshError
     from ncgrasp.planning.grasp.sampler import PlannerParams, PlanStatus
 

@@ -279,7 +279,7 @@ def check_workers(value: str) -> str:
 
 def _object_defaults(object_or_mesh: str) -> dict:
     """``{"com", "torque_scale"}`` of a shipped object or a mesh file (UsageError if bad)."""
-    from ncgrasp.planning.grasp.grasp_cache import resolve_object
+    from ncgrasp.planning.grasp.database_cache import resolve_object
     from ncgrasp.planning.grasp.mesh_checks import MeshError
     from ncgrasp.planning.metric.quality import object_torque_scale
 

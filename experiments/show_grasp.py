@@ -86,8 +86,8 @@ def render_html(db, grasp, mesh) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ncgrasp.planning.grasp.grasp_cache import resolve_object
-    from ncgrasp.planning.grasp.grasp_db import DatabaseError, GraspDatabase
+    from ncgrasp.planning.grasp.database_cache import resolve_object
+    from ncgrasp.planning.grasp.database import DatabaseError, GraspDatabase
     from ncgrasp.planning.grasp.mesh_checks import MeshError
 
     check_output_file(args.out, "--out")

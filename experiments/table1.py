@@ -50,7 +50,7 @@ def _ms(x) -> str:
 
 def measure(objects, n_grasps: int, repeats: int, seed: int) -> dict:
     """Run every (object, planner, repeat); returns a JSON-able dict of the timings."""
-    from ncgrasp.planning.grasp.grasp_cache import make_planner, resolve_object
+    from ncgrasp.planning.grasp.database_cache import make_planner, resolve_object
     from ncgrasp.planning.grasp.sampler import PlanStatus
 
     from ncgrasp.planning.grasp.nc_planner import NCParams

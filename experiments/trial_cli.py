@@ -57,7 +57,7 @@ def _scenario(args):
 
 def _database(scenario, station_trial):
     """Load the trial's grasp database before simulating (a bad file is the user's input)."""
-    from ncgrasp.planning.grasp.grasp_db import DatabaseError
+    from ncgrasp.planning.grasp.database import DatabaseError
     from ncgrasp.planning.grasp.mesh_checks import MeshError
 
     try:

@@ -51,6 +51,7 @@ from pydrake.systems.primitives import Adder, MatrixGain, Multiplexer
 
 from ncgrasp import models
 import ncgrasp.models.objects
+from ncgrasp.models.hand_names import FLANGES, HAND_JOINTS, NUM_FINGERS, NUM_FLANGES
 from ncgrasp.station.command import SettleDamper
 from ncgrasp.station.closing.driver import GuardedHandDriver, GuardedParams
 from ncgrasp.station.drivers import actuator_selection
@@ -68,12 +69,6 @@ OUTPUT_PORTS = ("joint_positions", "joint_velocities", "tactile_normal", "tactil
 ROBOT_INSTANCES = ("mobile_base", "lifter", "ur5", "dora_hand")
 UR5_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
               "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")
-NUM_FINGERS = 3
-NUM_FLANGES = 3
-HAND_JOINTS = tuple(f"finger{i}_joint{j}" for i in range(1, NUM_FINGERS + 1)
-                    for j in range(1, NUM_FLANGES + 1))
-FLANGES = tuple(f"finger{i}_flange{j}" for i in range(1, NUM_FINGERS + 1)
-                for j in range(1, NUM_FLANGES + 1))
 
 
 def plant_config(scenario: Scenario) -> MultibodyPlantConfig:

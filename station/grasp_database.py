@@ -19,11 +19,11 @@ def load_database(scenario: Scenario):
     db = _DATABASES.get(key)
     if db is None:
         if scenario.grasp_db is not None:
-            from ncgrasp.planning.grasp.grasp_db import GraspDatabase
+            from ncgrasp.planning.grasp.database import GraspDatabase
 
             db = GraspDatabase.load(scenario.grasp_db)
         else:
-            from ncgrasp.planning.grasp.grasp_cache import get_or_build
+            from ncgrasp.planning.grasp.database_cache import get_or_build
 
             db = get_or_build(scenario.object_name, scenario.planner,
                               n_grasps=scenario.selection.database_grasps)

@@ -15,7 +15,7 @@ import numpy as np
 from pydrake.math import RigidTransform
 
 from ncgrasp.planning.motion.trajectory import JointTrajectory, concatenate, stationary
-from ncgrasp.station.build import HAND_JOINTS
+from ncgrasp.models.hand_names import HAND_JOINTS
 from ncgrasp.station.closing.command import ClosingCommand, approach_preshape, closing_command, run_closing
 from ncgrasp.station.command import HandStep, Timeline
 from ncgrasp.station.outcome import rotation_angle

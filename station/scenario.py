@@ -327,7 +327,7 @@ class Scenario:
 
     ``seed`` is the default trial seed (``run_trial(scenario, seed)`` takes it
     explicitly); ``grasp_db`` is a database file, or ``None`` for the user
-    cache built by ``ncgrasp.planning.grasp.grasp_cache.get_or_build``.
+    cache built by ``ncgrasp.planning.grasp.database_cache.get_or_build``.
     """
 
     object_name: str

@@ -77,7 +77,7 @@ class GraspCandidate:
         Value of the ranking metric.
     metrics : dict
         The record's standard and expanded metrics (JSON-friendly).
-    contacts : tuple of ncgrasp.planning.grasp.grasp_db.ContactRecord
+    contacts : tuple of ncgrasp.planning.grasp.database.ContactRecord
         The planned contacts (finger, flange, p_OC, n_O in O).
     """
 
@@ -128,7 +128,7 @@ def rank_candidates(database, X_WO: RigidTransform, scenario: Scenario) -> list[
     Ties are broken by the record id, so the order is deterministic. Grasps
     with a non-positive or non-finite score (not in force closure) are dropped.
     """
-    from ncgrasp.station.build import HAND_JOINTS
+    from ncgrasp.models.hand_names import HAND_JOINTS
 
     names = tuple(database.header.joint_names)
     if names != HAND_JOINTS:
@@ -212,7 +212,8 @@ class PickPlanner:
         self._ur5 = plant.GetModelInstanceByName("ur5")
         self._hand = plant.GetModelInstanceByName("dora_hand")
         self._base = plant.GetModelInstanceByName("mobile_base")
-        from ncgrasp.station.build import HAND_JOINTS, UR5_JOINTS
+        from ncgrasp.models.hand_names import HAND_JOINTS
+        from ncgrasp.station.build import UR5_JOINTS
 
         joints = [plant.GetJointByName("lifter_joint", self._lifter)]
         joints += [plant.GetJointByName(n, self._ur5) for n in UR5_JOINTS]
@@ -249,7 +250,7 @@ class PickPlanner:
         """The hand-alone pre-filter of grasp poses (ncgrasp.station.hand_probe); its margin (m)
         exceeds the largest hand displacement the IK tolerances allow (position box corner
         plus the orientation tolerance over HAND_REACH), plus 1 mm."""
-        from ncgrasp.station.build import HAND_JOINTS
+        from ncgrasp.models.hand_names import HAND_JOINTS
 
         self._probe = HandProbe(HAND_JOINTS) if use_hand_probe else None
         self.probe_margin = (math.sqrt(3.0) * ik_cfg.position_tolerance

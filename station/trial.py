@@ -12,7 +12,7 @@
    untrusted estimate ends the trial as ``fail_perception``); ``truth_noise``
    takes the true pose plus Gaussian noise;
 3. take the planner's grasp database (``scenario.grasp_db`` or the user cache,
-   built on first use by ``ncgrasp.planning.grasp.grasp_cache.get_or_build``), express its
+   built on first use by ``ncgrasp.planning.grasp.database_cache.get_or_build``), express its
    grasps in W, rank them by the scenario's single ranking rule and keep the
    first with feasible IK and collision-free trajectories (ncgrasp.station.task);
 4. execute: approach with the hand pre-shaped, close (ncgrasp.station.closing:

@@ -15,7 +15,7 @@ import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 from scipy.spatial.transform import Rotation
 
-from ncgrasp.station.build import HAND_JOINTS
+from ncgrasp.models.hand_names import HAND_JOINTS
 from ncgrasp.station.command import HandStep, Timeline
 from ncgrasp.station.object_physics import set_object_physics
 from ncgrasp.station.scenario import Scenario

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from pydrake.math import RigidTransform
 
-from ncgrasp.station.build import FLANGES
+from ncgrasp.models.hand_names import FLANGES
 from ncgrasp.station.outcome import DeliveryRegion, classify, slip_summary
 from ncgrasp.station.pinned import PINNED_FACTOR
 from ncgrasp.station.scenario import Scenario

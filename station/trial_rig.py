@@ -16,7 +16,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 import ncgrasp.models.objects
-from ncgrasp.station.build import FLANGES, HAND_JOINTS, MakeStation
+from ncgrasp.models.hand_names import FLANGES, HAND_JOINTS
+from ncgrasp.station.build import MakeStation
 from ncgrasp.station.command import CommandSource, HandStep, Timeline
 from ncgrasp.station.object_physics import finger_friction
 from ncgrasp.station.perception.look import LookError, LookPlan, plan_look

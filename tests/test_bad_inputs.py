@@ -166,7 +166,7 @@ def test_mm_mesh_with_scale_plans(tmp_path):
                            "0.001", "--planner", "random", "--grasps", "2", "--out", "mm.json"],
                           cwd=tmp_path, env=ENV, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
-    from ncgrasp.planning.grasp.grasp_db import GraspDatabase
+    from ncgrasp.planning.grasp.database import GraspDatabase
 
     db = GraspDatabase.load(tmp_path / "mm.json")
     assert len(db) == 2 and db.header.object == "mm"

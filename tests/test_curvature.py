@@ -260,7 +260,7 @@ def test_mesh_kappa_on_the_bottles_vertices_and_edges():
 
     (The reported "section plane does not cut the mesh" on the bottle's long faces does not
     reproduce since the start-face search by distance lower bound, ffc3ac9; this guards it.)"""
-    from ncgrasp.planning.grasp.grasp_cache import resolve_object
+    from ncgrasp.planning.grasp.database_cache import resolve_object
     from ncgrasp.planning.grasp.mesh_geometry import closest_points
 
     mesh = resolve_object("bottle").mesh

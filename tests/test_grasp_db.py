@@ -6,14 +6,14 @@ import sys
 import numpy as np
 import pytest
 
-from ncgrasp.planning.grasp import grasp_cache
-from ncgrasp.planning.grasp.grasp_db import DatabaseError, GraspDatabase, Metric, metric_value
+from ncgrasp.planning.grasp import database_cache
+from ncgrasp.planning.grasp.database import DatabaseError, GraspDatabase, Metric, metric_value
 
 
 @pytest.fixture(scope="module")
 def db():
-    obj = grasp_cache.resolve_object("bottle")
-    return grasp_cache.build(obj, "nc", n_grasps=4, seed=3)
+    obj = database_cache.resolve_object("bottle")
+    return database_cache.build(obj, "nc", n_grasps=4, seed=3)
 
 
 def test_round_trip_is_exact(db, tmp_path):
@@ -33,7 +33,7 @@ def test_header_records_the_object_torque_scale(db):
     from ncgrasp.planning.metric.quality import Contact, Grasp, MetricParams, evaluate
     from ncgrasp.planning.grasp.sampler import contact_directions
 
-    obj = grasp_cache.resolve_object("bottle")
+    obj = database_cache.resolve_object("bottle")
     lam = float(np.max(np.linalg.norm(obj.mesh.vertices - obj.com, axis=1)))
     mp = db.header.metric_params
     assert mp["torque_scale"] == pytest.approx(lam, rel=1e-12) and mp["torque_scale_rule"] == "max_com_vertex_distance"
@@ -89,22 +89,22 @@ def test_top_k_by_enum_and_key_function(db):
 
 def test_cache_builds_once_then_only_loads(tmp_path, monkeypatch):
     monkeypatch.setenv("NCGRASP_CACHE_DIR", str(tmp_path))
-    a = grasp_cache.get_or_build("bottle", "random", n_grasps=2, seed=1)
+    a = database_cache.get_or_build("bottle", "random", n_grasps=2, seed=1)
     files = list(tmp_path.glob("bottle-random-*.json"))
     assert len(files) == 1 and len(a) == 2
 
     def no_planning(*args, **kwargs):
         raise AssertionError("a cached database must not be re-planned")
 
-    monkeypatch.setattr(grasp_cache, "build", no_planning)
-    b = grasp_cache.get_or_build("bottle", "random", n_grasps=2, seed=1)
+    monkeypatch.setattr(database_cache, "build", no_planning)
+    b = database_cache.get_or_build("bottle", "random", n_grasps=2, seed=1)
     assert b.to_json()["grasps"] == a.to_json()["grasps"]
     with pytest.raises(AssertionError):  # another seed is another key
-        grasp_cache.get_or_build("bottle", "random", n_grasps=2, seed=2)
+        database_cache.get_or_build("bottle", "random", n_grasps=2, seed=2)
 
 
-_BUILD = ("import sys; from ncgrasp.planning.grasp import grasp_cache; "
-          "db = grasp_cache.get_or_build('bottle', 'random', n_grasps=2, seed=4, cache_dir=sys.argv[1]); "
+_BUILD = ("import sys; from ncgrasp.planning.grasp import database_cache; "
+          "db = database_cache.get_or_build('bottle', 'random', n_grasps=2, seed=4, cache_dir=sys.argv[1]); "
           "print(len(db))")
 
 
@@ -123,7 +123,7 @@ def test_stored_contacts_lie_on_the_mesh_and_finger1_on_a_concave_edge(db, tmp_p
     from ncgrasp.planning.grasp.mesh_geometry import closest_points
 
     back = GraspDatabase.load(db.save(tmp_path / "db.json"))
-    mesh = grasp_cache.resolve_object("bottle").mesh
+    mesh = database_cache.resolve_object("bottle").mesh
     pts = np.array([c.p_OC for g in back.grasps for c in g.contacts])
     _, dist, _, _ = closest_points(mesh, pts)
     assert dist.max() < 1e-9
@@ -141,9 +141,9 @@ def test_cache_key_changes_with_the_planners_own_defaults(monkeypatch):
     from ncgrasp.planning.grasp import nc_planner
     from ncgrasp.planning.grasp.sampler import PlannerParams
 
-    a = grasp_cache.cache_key("0" * 64, "nc", PlannerParams(), 10, 0)
-    assert a == grasp_cache.cache_key("0" * 64, "nc", PlannerParams(), 10, 0)
-    assert a != grasp_cache.cache_key("0" * 64, "random", PlannerParams(), 10, 0)
+    a = database_cache.cache_key("0" * 64, "nc", PlannerParams(), 10, 0)
+    assert a == database_cache.cache_key("0" * 64, "nc", PlannerParams(), 10, 0)
+    assert a != database_cache.cache_key("0" * 64, "random", PlannerParams(), 10, 0)
     orig = nc_planner.NCParams
     monkeypatch.setattr(nc_planner, "NCParams", lambda: orig(placement_tries=24))
-    assert grasp_cache.cache_key("0" * 64, "nc", PlannerParams(), 10, 0) != a
+    assert database_cache.cache_key("0" * 64, "nc", PlannerParams(), 10, 0) != a

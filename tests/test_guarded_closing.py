@@ -9,7 +9,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from ncgrasp import models
-from ncgrasp.station.build import FLANGES, HAND_JOINTS, add_hand_drive, add_tactile_sensor
+from ncgrasp.models.hand_names import FLANGES, HAND_JOINTS
+from ncgrasp.station.build import add_hand_drive, add_tactile_sensor
 from ncgrasp.station.closing.squeeze import PlannedContact, SqueezeStatus, balanced_squeeze
 from ncgrasp.station.scenario import ScenarioError, load_scenario
 

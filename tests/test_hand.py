@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from ncgrasp.planning.grasp.closing import ClosingParams, ClosingStatus, close_fingers, prepare_object
+from ncgrasp.planning.grasp.kinematic_closing import ClosingParams, ClosingStatus, close_fingers, prepare_object
 from ncgrasp.planning.grasp.hand import load_hand_model, rotation_about
 from ncgrasp.planning.grasp.mesh_geometry import SignedDistanceGrid, closest_points, signed_distance, winding_numbers
 
@@ -158,7 +158,7 @@ def test_closest_points_equal_brute_force_over_all_faces():
     """The pruned exact closest point (bounding-sphere bounds, 16 candidates, then every face whose
     bound is below the distance found) equals the minimum over every face, near and far from the
     duck's surface."""
-    from ncgrasp.planning.grasp.grasp_cache import resolve_object
+    from ncgrasp.planning.grasp.database_cache import resolve_object
     from ncgrasp.planning.grasp.mesh_geometry import _closest_on_triangles, closest_points
 
     mesh = resolve_object("duck").mesh

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RollPitchYaw
 
-from ncgrasp.station.build import HAND_JOINTS
+from ncgrasp.models.hand_names import HAND_JOINTS
 from ncgrasp.station.hand_probe import HandProbe
 
 DB_DIR = Path(__file__).resolve().parent / "golden" / "regression_dbs"

@@ -327,7 +327,7 @@ def test_look_pose_reached_by_the_stations_ik(rgbd_rig):
 def test_rgbd_trial_is_deterministic_for_a_seed():
     from pathlib import Path
 
-    from ncgrasp.planning.grasp.grasp_db import GraspDatabase
+    from ncgrasp.planning.grasp.database import GraspDatabase
     from ncgrasp.station.trial import run_trial
 
     db = GraspDatabase.load(Path(__file__).parent / "golden" / "regression_dbs" / "bottle-nc.json")

@@ -8,7 +8,7 @@ import pytest
 import trimesh
 
 from ncgrasp.experiments.cli import main
-from ncgrasp.planning.grasp.grasp_db import GraspDatabase
+from ncgrasp.planning.grasp.database import GraspDatabase
 
 
 def _open_box(path):

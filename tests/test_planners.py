@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from ncgrasp.planning.grasp.grasp_cache import make_planner, resolve_object
+from ncgrasp.planning.grasp.database_cache import make_planner, resolve_object
 from ncgrasp.planning.grasp.mesh_checks import MeshError, load_mesh, validate_mesh
 from ncgrasp.planning.grasp.mesh_geometry import closest_points, signed_distance
 from ncgrasp.planning.grasp.nc_planner import NCPlanner
@@ -186,7 +186,7 @@ def test_nc_placement_limits_clear_the_edge_wedge(nc_run):
 def test_nc_must_touch_is_sufficient(nc_run):
     """Every proposed NC candidate is sure to touch with fingers 2 and 3, and the closing's sweep
     then stops both by a touch before their limits."""
-    from ncgrasp.planning.grasp.closing import close_fingers
+    from ncgrasp.planning.grasp.kinematic_closing import close_fingers
 
     planner, _ = nc_run
     batch = planner.propose(np.random.default_rng(3), 64)

@@ -55,7 +55,7 @@ def test_object_sets_com_and_the_object_torque_scale(tmp_path, capsys):
     """--object NAME: lambda = the largest centre-of-mass-to-vertex distance, the com from the object."""
     import numpy as np
 
-    from ncgrasp.planning.grasp.grasp_cache import resolve_object
+    from ncgrasp.planning.grasp.database_cache import resolve_object
 
     path = _write(tmp_path, json.dumps({"contacts": G3D["contacts"]}) + "\n")
     rc, out, err = _run(capsys, "--input", path, "--object", "bottle")

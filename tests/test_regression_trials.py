@@ -5,7 +5,7 @@ whose outcomes must equal the committed golden file
 ``tests/golden/regression_trials.json``.
 
 The grasp databases are pinned: ``tests/golden/regression_dbs/{object}-{planner}.json``
-(built by ``ncgrasp.planning.grasp.grasp_cache.get_or_build`` with the default scenario's
+(built by ``ncgrasp.planning.grasp.database_cache.get_or_build`` with the default scenario's
 ``selection.database_grasps`` when the golden file was generated, never
 edited), passed with ``--grasp-db-dir``.  So the test checks the station and
 the engine, needs no database build (CI time), and does not depend on a
@@ -89,7 +89,7 @@ def _update_golden() -> int:
         return 2
     import subprocess
 
-    from ncgrasp.planning.grasp.grasp_cache import get_or_build
+    from ncgrasp.planning.grasp.database_cache import get_or_build
 
     from ncgrasp.station.scenario import load_scenario
 

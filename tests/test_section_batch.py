@@ -57,7 +57,7 @@ def _reference(mesh, P, N, D, window):
 
 @pytest.mark.parametrize("name", ["duck", "bottle", "doralogo", "box", "cylinder"])
 def test_batch_equals_reference_on_the_shipped_meshes(name):
-    from ncgrasp.planning.grasp.grasp_cache import resolve_object
+    from ncgrasp.planning.grasp.database_cache import resolve_object
 
     mesh = resolve_object(name).mesh
     rng = np.random.default_rng(sum(map(ord, name)))
@@ -78,7 +78,7 @@ def test_batch_equals_reference_on_the_shipped_meshes(name):
 
 
 def test_batch_equals_reference_with_a_fixed_window_and_other_h():
-    from ncgrasp.planning.grasp.grasp_cache import resolve_object
+    from ncgrasp.planning.grasp.database_cache import resolve_object
 
     mesh = resolve_object("duck").mesh
     rng = np.random.default_rng(5)
@@ -149,7 +149,7 @@ def test_interp_rows_is_np_interp_exactly():
 @pytest.mark.parametrize("planner", ["nc", "random"])
 def test_planner_kappa_and_metrics_equal_the_reference_path(planner):
     """A small plan's κ (batched) and metrics equal κ from the reference path and metrics from it."""
-    from ncgrasp.planning.grasp.grasp_cache import make_planner, resolve_object
+    from ncgrasp.planning.grasp.database_cache import make_planner, resolve_object
     from ncgrasp.planning.metric.quality import Contact, Grasp, evaluate
     from ncgrasp.planning.grasp.sampler import contact_directions
 

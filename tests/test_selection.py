@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 from ncgrasp.planning.metric import curvature
-from ncgrasp.planning.grasp.closing import close_fingers
-from ncgrasp.planning.grasp.grasp_cache import build, make_planner, resolve_object
-from ncgrasp.planning.grasp.grasp_db import DatabaseError, GraspDatabase
+from ncgrasp.planning.grasp.kinematic_closing import close_fingers
+from ncgrasp.planning.grasp.database_cache import build, make_planner, resolve_object
+from ncgrasp.planning.grasp.database import DatabaseError, GraspDatabase
 from ncgrasp.planning.grasp.nc_planner import NCParams, NCPlanner
 from ncgrasp.planning.metric.quality import evaluate, ranking_hull
 from ncgrasp.planning.grasp.sampler import PlannerParams, contact_directions
@@ -220,7 +220,7 @@ def test_database_stores_and_validates_selection_records(tmp_path):
     assert [g.selection for g in back.grasps] == [g.selection for g in db.grasps]
     data = json.loads((tmp_path / "db.json").read_text())
     data["grasps"][0]["selection"]["n_evaluated"] = 0
-    from ncgrasp.planning.grasp.grasp_db import _payload_sha
+    from ncgrasp.planning.grasp.database import _payload_sha
     data["header"]["payload_sha256"] = _payload_sha(data["grasps"])
     (tmp_path / "bad.json").write_text(json.dumps(data))
     with pytest.raises(DatabaseError, match="selection"):

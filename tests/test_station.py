@@ -11,7 +11,8 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from ncgrasp import models
-from ncgrasp.station.build import FLANGES, HAND_JOINTS, INPUT_PORTS, OUTPUT_PORTS, MakeStation, joint_position_names
+from ncgrasp.models.hand_names import FLANGES, HAND_JOINTS
+from ncgrasp.station.build import INPUT_PORTS, OUTPUT_PORTS, MakeStation, joint_position_names
 from ncgrasp.station.closing.driver import GuardedHandDriver, GuardedParams
 from ncgrasp.station.scenario import load_scenario
 from ncgrasp.station.sensors import TactileSensor

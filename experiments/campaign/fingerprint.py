@@ -94,7 +94,7 @@ def trial_function_part(path: str, fn: Any) -> dict[str, Any]:
 
 
 def database_part(db: Any) -> dict[str, Any]:
-    """Identity of one ``ncgrasp.planning.grasp.grasp_db.GraspDatabase`` (content hashes, no timings)."""
+    """Identity of one ``ncgrasp.planning.grasp.database.GraspDatabase`` (content hashes, no timings)."""
     header = db.to_json()["header"]
     return {"object": header["object"], "planner": header["planner"], "mesh_sha256": header["mesh_sha256"],
             "n_grasps": header["n_grasps"], "payload_sha256": header["payload_sha256"]}

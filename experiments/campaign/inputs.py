@@ -102,7 +102,7 @@ def _database_parts(cfg: CampaignConfig, grasp_db: str | None) -> dict:
 
 
 def _load_pinned(path: Path, obj: str, planner: str, what: str):
-    from ncgrasp.planning.grasp.grasp_db import DatabaseError, GraspDatabase
+    from ncgrasp.planning.grasp.database import DatabaseError, GraspDatabase
 
     try:
         db = GraspDatabase.load(path)

@@ -123,7 +123,7 @@ def prepare_campaign(objects: Sequence[str], planners: Sequence[str],
     Returns
     -------
     dict
-        ``"object/planner"`` -> its :class:`ncgrasp.planning.grasp.grasp_db.GraspDatabase`.
+        ``"object/planner"`` -> its :class:`ncgrasp.planning.grasp.database.GraspDatabase`.
 
     Raises
     ------

@@ -33,7 +33,7 @@
    placement is not closed (``n_no_placement``).  Nothing of the closing, its
    thresholds or the metrics is changed: this only chooses which pose is
    proposed.
-5. Close fingers 2 and 3 (:mod:`ncgrasp.planning.grasp.closing`), keep the poses where all
+5. Close fingers 2 and 3 (:mod:`ncgrasp.planning.grasp.kinematic_closing`), keep the poses where all
    three fingers touch, and evaluate both metrics (:class:`GraspSampler`).
 
 Finger 1's contact is the sampled edge point itself, so it lies on the
@@ -49,7 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ncgrasp.planning.metric import curvature
-from ncgrasp.planning.grasp.closing import HandContact, open_hand_clearance
+from ncgrasp.planning.grasp.kinematic_closing import HandContact, open_hand_clearance
 from ncgrasp.planning.grasp.hand import rotation_about_axes
 from ncgrasp.planning.grasp.sampler import CandidateBatch, GraspSampler, PlannerParams
 from ncgrasp.planning.grasp.selection import SELECTIONS

@@ -4,7 +4,7 @@ Random hand poses around the object: the approach direction (the ``tcp``
 frame's +z, pointing at the object) uniform on the sphere, a uniform roll
 about it, an aim point jittered around the object's centre, and a random
 standoff of the palm from the object's extent along the approach.  All three
-fingers close from the open pre-shape (:mod:`ncgrasp.planning.grasp.closing`); poses where
+fingers close from the open pre-shape (:mod:`ncgrasp.planning.grasp.kinematic_closing`); poses where
 all three fingers touch are kept and evaluated exactly like the NC planner's
 (:class:`ncgrasp.planning.grasp.sampler.GraspSampler`).
 

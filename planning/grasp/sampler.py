@@ -25,7 +25,7 @@ import numpy as np
 import trimesh
 
 from ncgrasp.planning.metric import curvature, friction
-from ncgrasp.planning.grasp.closing import (ClosingParams, ClosingStatus, ObjectGeometry,
+from ncgrasp.planning.grasp.kinematic_closing import (ClosingParams, ClosingStatus, ObjectGeometry,
                               close_fingers, prepare_object)
 from ncgrasp.planning.grasp.hand import HandModel, load_hand_model
 from ncgrasp.planning.metric.quality import (TORQUE_SCALE_RULE, Contact, Grasp, GraspQuality, MetricParams, evaluate,

@@ -102,7 +102,7 @@ def closing_command(q_hand: np.ndarray, t_close: float, scenario: Scenario, lowe
 
     The guarded closing also needs the grasp's palm pose in the object ``X_OH`` (4, 4) and
     its planned contacts (``finger``, ``flange`` 0-based, ``p_OC``, ``n_O`` in O:
-    ``ncgrasp.planning.grasp.grasp_db.ContactRecord``) for its squeeze.
+    ``ncgrasp.planning.grasp.database.ContactRecord``) for its squeeze.
     """
     hs = scenario.hand
     q_hand = np.asarray(q_hand, dtype=float)
@@ -123,7 +123,7 @@ def planned_squeeze(X_OH: np.ndarray, q_hand: np.ndarray, contacts: Sequence, sc
     finger Jacobians at ``q_hand``, joint torques within ``hand.guarded.squeeze_torque``,
     friction at most ``min(hand.guarded.squeeze_friction, object.friction.low)`` (the lowest
     object-finger friction the grasp may meet)."""
-    from ncgrasp.station.build import HAND_JOINTS
+    from ncgrasp.models.hand_names import HAND_JOINTS
 
     g = scenario.hand.guarded
     X_OH = np.asarray(X_OH, dtype=float)

@@ -34,8 +34,8 @@ from pydrake.systems.primitives import Adder, ConstantVectorSource
 
 from ncgrasp import models
 import ncgrasp.models.objects
-from ncgrasp.station.build import (FLANGES, HAND_JOINTS, add_hand_drive, add_tactile_sensor,
-                                   configure_instance_contact, plant_config)
+from ncgrasp.models.hand_names import FLANGES, HAND_JOINTS
+from ncgrasp.station.build import add_hand_drive, add_tactile_sensor, configure_instance_contact, plant_config
 from ncgrasp.station.command import CommandSource, HandStep, Timeline
 from ncgrasp.station.closing.command import ClosingCommand, approach_preshape, closing_command
 from ncgrasp.station.hold.push import ObjectPush, PushProfile

@@ -6,7 +6,7 @@
 object_name: bottle        # one of duck, bottle, doralogo, box, cylinder
 planner: nc                # whose grasp database to use: nc | random
 seed: 0                    # default trial seed (the CLI's --seed overrides it)
-grasp_db: null             # a grasp database file; null = the user cache (ncgrasp.planning.grasp.grasp_cache)
+grasp_db: null             # a grasp database file; null = the user cache (ncgrasp.planning.grasp.database_cache)
 
 plant:
   time_step: 0.004                       # s, discrete MultibodyPlant step (same outcomes as 0.002 on the bench seeds, ~2x faster: experiments/bench_trial.py)

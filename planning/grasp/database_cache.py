@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from ncgrasp.planning.grasp.grasp_db import SCHEMA_VERSION, DatabaseError, GraspDatabase
+from ncgrasp.planning.grasp.database import SCHEMA_VERSION, DatabaseError, GraspDatabase
 from ncgrasp.planning.grasp.mesh_checks import MeshError, check_graspable_size, load_mesh, mesh_sha256
 from ncgrasp.planning.grasp.sampler import PlannerParams
 
