@@ -90,7 +90,7 @@ def _measure(names: list[str], scenarios: dict, seeds: list[int]) -> list[tuple]
     """Per configuration name: (name, build s, mean and max wall s per trial, mean simulated s, RTF of the
     simulator and of the whole trial, outcomes, outcomes equal to the first configuration's, results)."""
     from ncgrasp.station.trial import run_trial
-    from ncgrasp.station.trial_rig import get_rig
+    from ncgrasp.station.trial.rig import get_rig
 
     rows = []
     reference = None

@@ -22,7 +22,7 @@ def cell_scenario(object_name: str, planner: str, overrides):
 def cell_database(scenario):
     """The grasp database of the scenario's cell (the user cache, or its ``grasp_db``)."""
     from ncgrasp.planning.grasp.database import DatabaseError
-    from ncgrasp.station.grasp_database import load_database
+    from ncgrasp.station.trial.database_loading import load_database
 
     try:
         return load_database(scenario)

@@ -3,7 +3,7 @@
     ncgrasp diagnose-ik --objects duck --planners random --seeds 517868041 --out DIR
 
 For every ranked candidate of each (object, planner, seed) trial, the reasons of
-:func:`ncgrasp.station.diagnose_ik.diagnose` (read-only; the same seeds and
+:func:`ncgrasp.station.ik_diagnosis.diagnose` (read-only; the same seeds and
 tolerances as a trial).  Prints one row per candidate (``--quiet``: none) and a
 summary line per trial; writes ``DIR/diagnose-ik.md`` (the summary table: counts
 per kind of each trial and in total).
@@ -35,7 +35,7 @@ def _split(text: str, what: str) -> list[str]:
 
 def run(args: argparse.Namespace) -> int:
     from ncgrasp.experiments.results_md import markdown_table, write_results
-    from ncgrasp.station.diagnose_ik import diagnose, kind
+    from ncgrasp.station.ik_diagnosis import diagnose, kind
 
     objects = check_object_names(_split(args.objects, "objects"))
     planners = _split(args.planners, "planners")

@@ -52,7 +52,7 @@ from pydrake.systems.primitives import Adder, MatrixGain, Multiplexer
 from ncgrasp import models
 import ncgrasp.models.objects
 from ncgrasp.models.hand_names import FLANGES, HAND_JOINTS, NUM_FINGERS, NUM_FLANGES
-from ncgrasp.station.command import SettleDamper
+from ncgrasp.station.timeline import SettleDamper
 from ncgrasp.station.closing.driver import GuardedHandDriver, GuardedParams
 from ncgrasp.station.drivers import actuator_selection
 from ncgrasp.station.perception.camera import CAMERA_PORTS, add_camera

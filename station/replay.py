@@ -53,7 +53,7 @@ def camera_view(p_W_bin: np.ndarray, p_W_tray: np.ndarray) -> CameraView:
 
 
 def rig_camera_view(rig) -> CameraView:
-    """:func:`camera_view` of a :class:`ncgrasp.station.trial_rig.TrialRig` (its fixed bin and tray frames)."""
+    """:func:`camera_view` of a :class:`ncgrasp.station.trial.rig.TrialRig` (its fixed bin and tray frames)."""
     ctx = rig.default_context
     return camera_view(rig.frame_pose(ctx, "bin_origin").translation(),
                        rig.frame_pose(ctx, "tray_origin").translation())
@@ -69,7 +69,7 @@ def write_replay(rig, path: Path) -> int:
 
     Parameters
     ----------
-    rig : ncgrasp.station.trial_rig.TrialRig
+    rig : ncgrasp.station.trial.rig.TrialRig
         A rig built with a Meshcat, after ``run_trial(..., record=True)``.
     path : Path
         The HTML file (written to a temporary file, then renamed).

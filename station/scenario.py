@@ -289,7 +289,7 @@ class GraspSelection:
 
 @dataclass(frozen=True)
 class Thresholds:
-    """Outcome classification thresholds (see ncgrasp.station.outcome)."""
+    """Outcome classification thresholds (see ncgrasp.station.trial.classify)."""
 
     slip_distance: float
     slip_angle_deg: float
@@ -407,7 +407,7 @@ def _check_friction_reachable(friction: Range) -> None:
 
     Drake combines two coefficients as 2ab/(a + b) < 2b, so with pads of
     dynamic coefficient b the object-finger value must stay below 2b
-    (ncgrasp.station.object_physics.object_friction).
+    (ncgrasp.station.trial.physics.object_friction).
     """
     pad = _pad_friction()
     if friction.high >= 2.0 * pad:

@@ -40,7 +40,7 @@ class PinchRig:
 
         from ncgrasp.station.build import configure_instance_contact, plant_config
         from ncgrasp.station.hold.push import ObjectPush, PushProfile
-        from ncgrasp.station.object_physics import object_friction
+        from ncgrasp.station.trial.physics import object_friction
 
         builder = DiagramBuilder()
         plant, sg = AddMultibodyPlant(plant_config(scenario), builder)

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from ncgrasp.station.outcome import DeliveryRegion, Outcome, classify, rotation_angle, slip_summary
+from ncgrasp.station.trial.classify import DeliveryRegion, Outcome, classify, rotation_angle, slip_summary
 
 SLIP_D, SLIP_A, LOSS = 0.01, 10.0, 0.05
 EPS = 1e-4

@@ -113,7 +113,7 @@ def test_empty_bin_gives_fail_perception_with_a_reason(rgbd_rig):
 
 
 def test_trial_without_trusted_estimate_is_fail_perception():
-    from ncgrasp.station.outcome import Outcome
+    from ncgrasp.station.trial.classify import Outcome
     from ncgrasp.station.trial import run_trial
 
     scenario = load_scenario(None, ["object_name=duck", "perception.mode=rgbd",
@@ -126,7 +126,7 @@ def test_trial_without_trusted_estimate_is_fail_perception():
 
 
 def test_unreachable_look_pose_is_fail_perception():
-    from ncgrasp.station.outcome import Outcome
+    from ncgrasp.station.trial.classify import Outcome
     from ncgrasp.station.trial import run_trial
 
     scenario = load_scenario(None, ["object_name=box", "perception.mode=rgbd", "workcell.base_x=-2.5"])
@@ -344,7 +344,7 @@ def test_rgbd_box_top_trial_delivers():
     """The box top-grasp trial of tests/test_trial.py with the camera: the estimate is within
     2 mm / 2 deg and the box reaches the tray (the pick starts from the look pose, so its
     trajectories, and the slip, differ from the truth_noise trial's)."""
-    from ncgrasp.station.outcome import Outcome
+    from ncgrasp.station.trial.classify import Outcome
     from ncgrasp.station.trial import run_trial
 
     scenario = load_scenario(None, ["object_name=box", "planner=random", "object.drop_orientation=upright",

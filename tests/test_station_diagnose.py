@@ -1,5 +1,5 @@
-"""ncgrasp.station.diagnose_ik: per-candidate reasons agree with the planner's IK."""
-from ncgrasp.station.diagnose_ik import diagnose, kind
+"""ncgrasp.station.ik_diagnosis: per-candidate reasons agree with the planner's IK."""
+from ncgrasp.station.ik_diagnosis import diagnose, kind
 from ncgrasp.station.scenario import load_scenario
 from ncgrasp.station.trial import get_rig
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ncgrasp.experiments import cli
-from ncgrasp.station.outcome import Outcome
+from ncgrasp.station.trial.classify import Outcome
 from ncgrasp.station.scenario import load_scenario
 from ncgrasp.station.trial import run_trial
 from headless_chromium import find_chromium

@@ -153,7 +153,7 @@ def row_from_output(spec: TrialSpec, output: Any, wall_time_s: float) -> dict[st
     if not isinstance(output, Mapping):
         raise TypeError(f"trial function returned {type(output).__name__}, expected a mapping")
     outcome = output.get("outcome")
-    if isinstance(outcome, enum.Enum):  # ncgrasp.station.outcome.Outcome is a str enum
+    if isinstance(outcome, enum.Enum):  # ncgrasp.station.trial.classify.Outcome is a str enum
         outcome = outcome.value
     if outcome not in OUTCOMES:
         raise ValueError(f"invalid outcome {outcome!r}; expected one of {OUTCOMES}")

@@ -66,7 +66,7 @@ def recording_rig(scenario):
     """The worker's (cached) rig with a Meshcat visualizer for this scenario."""
     from pydrake.geometry import Meshcat, MeshcatParams
 
-    from ncgrasp.station.trial_rig import TrialRig, rig_key as _rig_key
+    from ncgrasp.station.trial.rig import TrialRig, rig_key as _rig_key
 
     key = _rig_key(scenario)
     rig = _RECORDING_RIGS.get(key)
@@ -131,7 +131,7 @@ def prepare_campaign(objects: Sequence[str], planners: Sequence[str],
         One line naming the cell, if a database cannot be loaded or built
         (the campaign refuses to start rather than log a cell of errors).
     """
-    from ncgrasp.station.grasp_database import load_database
+    from ncgrasp.station.trial.database_loading import load_database
 
     out = {}
     for obj in objects:

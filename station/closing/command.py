@@ -30,7 +30,7 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from ncgrasp.station.closing.squeeze import Squeeze, balanced_squeeze, hand_kinematics
-from ncgrasp.station.command import HandStep
+from ncgrasp.station.timeline import HandStep
 from ncgrasp.station.scenario import Scenario
 from ncgrasp.station.task import close_target, preshape
 

@@ -19,7 +19,7 @@ carriage with the lifter's PD gains):
    ``max_jerk``), then holds for :data:`HOLD_AFTER`;
 4. the object's motion in the palm frame over steps 3 (every
    :data:`SAMPLE_DT`) classified with the trial's thresholds
-   (:func:`ncgrasp.station.outcome.slip_summary`: ``thresholds.loss_distance``;
+   (:func:`ncgrasp.station.trial.classify.slip_summary`: ``thresholds.loss_distance``;
    ``slip_distance`` / ``slip_angle_deg``): :class:`LiftStatus`.
 
 What the rig leaves out of a trial: the arm (the carriage stands for lifter
@@ -117,7 +117,7 @@ def lift_grasp(lab, record, setup: LiftSetup) -> dict:
     ``max_angle_deg``, ``time_of_loss`` s after the lift started or None),
     ``t_closed`` (s of closing), ``lift_duration`` (s), ``diagnostics``, ``wall_s``,
     ``cpu_s``. Never raises for a broken simulation (status ``error``)."""
-    from ncgrasp.station.outcome import slip_summary
+    from ncgrasp.station.trial.classify import slip_summary
 
     wall0, cpu0 = time.perf_counter(), time.process_time()
     th = lab.scenario.thresholds

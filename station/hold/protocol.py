@@ -61,7 +61,7 @@ def close(lab, record, X_WH=None, X_WO=None, physics=None) -> dict:
 
     ``X_WH``, ``X_WO`` and ``physics`` go to the lift rig's ``reset`` (palm and object
     poses, RigidTransform; LabPhysics); the planned object pose is then ``X_WH X_OH^-1``."""
-    from ncgrasp.station.trial_stepping import MONITOR_DT
+    from ncgrasp.station.trial.stepping import MONITOR_DT
 
     closing = lab.reset(record, X_WH=X_WH, X_WO=X_WO, physics=physics)
     X_WO_planned = lab.X_WO_planned(record.X_OH)

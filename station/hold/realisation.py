@@ -23,7 +23,7 @@ from typing import Optional
 import numpy as np
 
 from ncgrasp.models.hand_names import FLANGES
-from ncgrasp.station.outcome import rotation_angle
+from ncgrasp.station.trial.classify import rotation_angle
 
 __all__ = ["TOUCH_FORCE", "REST_SPEED", "Patch", "contact_patches", "object_speed", "realisation"]
 

@@ -6,7 +6,7 @@ contact model, SAP family, stiction), :func:`ncgrasp.station.build.configure_ins
 (hydroelastic properties: object rigid, hand compliant), the hand SDF
 (``ncgrasp.models.hand_sdf_path``, the one the station's robot directives weld to the
 UR5) and :func:`ncgrasp.station.build.add_hand_drive` (the station's hand driver),
-fed by the station's :class:`ncgrasp.station.command.CommandSource` playing a trial's
+fed by the station's :class:`ncgrasp.station.timeline.CommandSource` playing a trial's
 closing (:func:`ncgrasp.station.closing.command.closing_command`). The palm is welded
 with its frame H at the world origin; gravity is zero (the load protocol
 applies the object's weight as an external force instead).
@@ -36,10 +36,10 @@ from ncgrasp import models
 import ncgrasp.models.objects
 from ncgrasp.models.hand_names import FLANGES, HAND_JOINTS
 from ncgrasp.station.build import add_hand_drive, add_tactile_sensor, configure_instance_contact, plant_config
-from ncgrasp.station.command import CommandSource, HandStep, Timeline
+from ncgrasp.station.timeline import CommandSource, HandStep, Timeline
 from ncgrasp.station.closing.command import ClosingCommand, approach_preshape, closing_command
 from ncgrasp.station.hold.push import ObjectPush, PushProfile
-from ncgrasp.station.object_physics import finger_friction, set_object_physics
+from ncgrasp.station.trial.physics import finger_friction, set_object_physics
 from ncgrasp.station.scenario import Scenario
 from ncgrasp.station.task import RANKING
 

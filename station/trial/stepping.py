@@ -9,7 +9,7 @@ import math
 import numpy as np
 
 from ncgrasp.station.scenario import Scenario
-from ncgrasp.station.trial_rig import TrialRig
+from ncgrasp.station.trial.rig import TrialRig
 
 #: simulated seconds between two monitor samples (slip, tactile, divergence)
 MONITOR_DT = 0.02

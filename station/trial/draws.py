@@ -16,10 +16,10 @@ from pydrake.math import RigidTransform, RotationMatrix
 from scipy.spatial.transform import Rotation
 
 from ncgrasp.models.hand_names import HAND_JOINTS
-from ncgrasp.station.command import HandStep, Timeline
-from ncgrasp.station.object_physics import set_object_physics
+from ncgrasp.station.timeline import HandStep, Timeline
+from ncgrasp.station.trial.physics import set_object_physics
 from ncgrasp.station.scenario import Scenario
-from ncgrasp.station.trial_rig import TrialRig
+from ncgrasp.station.trial.rig import TrialRig
 
 
 def draw_parameters(scenario: Scenario, seed: int, rig: TrialRig) -> dict:

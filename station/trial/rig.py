@@ -18,8 +18,8 @@ from pydrake.systems.framework import DiagramBuilder
 import ncgrasp.models.objects
 from ncgrasp.models.hand_names import FLANGES, HAND_JOINTS
 from ncgrasp.station.build import MakeStation
-from ncgrasp.station.command import CommandSource, HandStep, Timeline
-from ncgrasp.station.object_physics import finger_friction
+from ncgrasp.station.timeline import CommandSource, HandStep, Timeline
+from ncgrasp.station.trial.physics import finger_friction
 from ncgrasp.station.perception.look import LookError, LookPlan, plan_look
 from ncgrasp.station.perception.step import Perceiver
 from ncgrasp.station.pinned import PinnedProbe

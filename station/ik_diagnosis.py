@@ -27,7 +27,7 @@ import numpy as np
 from ncgrasp.station.scenario import load_scenario
 from ncgrasp.station.task import preshape
 from ncgrasp.station.trial import run_trial
-from ncgrasp.station.trial_rig import get_rig
+from ncgrasp.station.trial.rig import get_rig
 
 
 def _hand_block(planner, q_active: np.ndarray, q_hand: np.ndarray, X_WO) -> Optional[tuple[float, str, str]]:

@@ -19,18 +19,20 @@
    the PD closing under the torque limit for ``hand.close_time``, or the
    sensor-guarded closing until the hand reports done), lift, transport to the
    tray, hold, open, let the object come to rest;
-5. classify from the simulated state (ncgrasp.station.outcome): slip = motion of the
+5. classify from the simulated state (ncgrasp.station.trial.classify): slip = motion of the
    object in the palm frame between the end of closing and the release.
 
 The diagram is built once per process and configuration
-(:func:`ncgrasp.station.trial_rig.get_rig`); each trial only resets a context.
+(:func:`ncgrasp.station.trial.rig.get_rig`); each trial only resets a context.
 ``run_trial`` never raises for a broken simulation: it returns ``Outcome.ERROR``
 with diagnostics.
 
-The steps live in their own modules: the rig (``trial_rig``), the draws and reset
-(``trial_draws``), simulating with divergence checks (``trial_stepping``), the grasp
-database cache (``grasp_database``), the pick's timeline and execution
-(``pick_execution``), the outcome (``trial_outcome``), the result (``trial_result``).
+The steps live in their own modules of this package (``ncgrasp.station.trial``): the
+rig (``rig``), the draws and reset (``draws``), simulating with divergence checks
+(``stepping``), the grasp database's loading (``database_loading``), the pick's phase times
+(``phases``), timeline and execution (``execution``), the outcome from the simulated state
+(``outcome``) by the classification rules (``classify``), the result (``result``) and the
+object's physical parameters (``physics``).
 """
 from __future__ import annotations
 
@@ -43,22 +45,20 @@ import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 from scipy.spatial.transform import Rotation
 
-from ncgrasp.station.grasp_database import load_database
-from ncgrasp.station.outcome import Outcome
-from ncgrasp.station.pick_execution import execute_pick, plan_closing, set_pick_timeline
+from ncgrasp.station.trial.database_loading import load_database
+from ncgrasp.station.trial.classify import Outcome
+from ncgrasp.station.trial.execution import execute_pick, plan_closing, set_pick_timeline
 from ncgrasp.station.scenario import Scenario
 from ncgrasp.station.task import rank_candidates
-from ncgrasp.station.trial_draws import draw_parameters, reset_rig
-from ncgrasp.station.trial_outcome import classify_pick, delivery_region, finish_unplanned
-from ncgrasp.station.trial_result import DIVERGED_PREFIX, TrialResult
-from ncgrasp.station.trial_rig import TrialRig, get_rig
-from ncgrasp.station.trial_stepping import CHECK_DT, Diverged, advance
+from ncgrasp.station.trial.draws import draw_parameters, reset_rig
+from ncgrasp.station.trial.outcome import classify_pick, delivery_region, finish_unplanned
+from ncgrasp.station.trial.result import DIVERGED_PREFIX, TrialResult
+from ncgrasp.station.trial.rig import TrialRig, get_rig
+from ncgrasp.station.trial.stepping import CHECK_DT, Diverged, advance
 
-#: what other code imports from here: ``run_trial``, ``settle_for_perception`` (defined
-#: here); re-exported from their homes: ``TrialResult`` (trial_result), ``TrialRig`` and
-#: ``get_rig`` (trial_rig; the tests and experiments/trial_cli.py use them from here),
-#: ``load_database`` (grasp_database; the tests and trial_cli.py)
-__all__ = ["run_trial", "settle_for_perception", "TrialResult", "TrialRig", "get_rig", "load_database"]
+#: what other code imports from here (re-exported by the package, ``ncgrasp.station.trial``):
+#: ``run_trial``, ``settle_for_perception`` (defined here)
+__all__ = ["run_trial", "settle_for_perception"]
 
 
 def run_trial(scenario: Scenario, seed: int, *, rig: TrialRig | None = None, database=None,

@@ -1,5 +1,5 @@
 """A trial's outcome from the simulated state (the classification rules are
-:mod:`ncgrasp.station.outcome`'s).
+:mod:`ncgrasp.station.trial.classify`'s).
 
 :class:`HoldMonitor` samples, from the end of closing to the release, the object's
 pose in the palm frame H and the tactile and pinned-finger readings;
@@ -10,20 +10,16 @@ that counts as delivered.
 """
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 from pydrake.math import RigidTransform
 
 from ncgrasp.models.hand_names import FLANGES
-from ncgrasp.station.outcome import DeliveryRegion, classify, slip_summary
+from ncgrasp.station.trial.classify import DeliveryRegion, classify, slip_summary
 from ncgrasp.station.pinned import PINNED_FACTOR
 from ncgrasp.station.scenario import Scenario
-from ncgrasp.station.trial_result import TrialResult
-from ncgrasp.station.trial_rig import TrialRig
-
-if TYPE_CHECKING:
-    from ncgrasp.station.pick_execution import PickPhases
+from ncgrasp.station.trial.phases import PickPhases
+from ncgrasp.station.trial.result import TrialResult
+from ncgrasp.station.trial.rig import TrialRig
 
 
 def finish_unplanned(rig: TrialRig, scenario: Scenario, delivery: DeliveryRegion, w_sim: float,

@@ -4,12 +4,11 @@
 the command timeline (approach with the hand pre-shaped, close, lift, turn the
 base, transport, hold, open; phase times :class:`PickPhases`, simulated s) and
 :func:`execute_pick` simulates it, sampling the hold with a
-:class:`ncgrasp.station.trial_outcome.HoldMonitor`.
+:class:`ncgrasp.station.trial.outcome.HoldMonitor`.
 """
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 
 import numpy as np
 from pydrake.math import RigidTransform
@@ -17,31 +16,17 @@ from pydrake.math import RigidTransform
 from ncgrasp.planning.motion.trajectory import JointTrajectory, concatenate, stationary
 from ncgrasp.models.hand_names import HAND_JOINTS
 from ncgrasp.station.closing.command import ClosingCommand, approach_preshape, closing_command, run_closing
-from ncgrasp.station.command import HandStep, Timeline
-from ncgrasp.station.outcome import rotation_angle
+from ncgrasp.station.timeline import HandStep, Timeline
+from ncgrasp.station.trial.classify import rotation_angle
 from ncgrasp.station.scenario import Scenario
-from ncgrasp.station.trial_outcome import HoldMonitor
-from ncgrasp.station.trial_result import TrialResult
-from ncgrasp.station.trial_rig import TrialRig
-from ncgrasp.station.trial_stepping import MONITOR_DT, advance
+from ncgrasp.station.trial.outcome import HoldMonitor
+from ncgrasp.station.trial.phases import PickPhases
+from ncgrasp.station.trial.result import TrialResult
+from ncgrasp.station.trial.rig import TrialRig
+from ncgrasp.station.trial.stepping import MONITOR_DT, advance
 
 #: simulated seconds after opening before the final object position is read
 POST_RELEASE_TIME = 0.8
-
-
-@dataclass(frozen=True)
-class PickPhases:
-    """Simulated times (s) of the pick's phases: planning done (= settled), closing
-    starts, closing ends, lifted (the base turn starts), arrival over the tray,
-    hand opens, end of the timeline."""
-
-    plan: float
-    close: float
-    closed: float
-    turn: float
-    arrive: float
-    open: float
-    end: float
 
 
 def plan_closing(rig: TrialRig, scenario: Scenario, plan, drawn: dict, result: TrialResult) -> ClosingCommand:

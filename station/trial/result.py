@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 from ncgrasp.models.fileio import json_plain
-from ncgrasp.station.outcome import Outcome
+from ncgrasp.station.trial.classify import Outcome
 
 #: how ``TrialResult.diagnostics`` of a diverged simulation starts (see ``TrialResult.error_kind``)
 DIVERGED_PREFIX = "diverged: "
