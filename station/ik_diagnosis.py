@@ -25,7 +25,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from ncgrasp.station.scenario import load_scenario
-from ncgrasp.station.task import preshape
+from ncgrasp.station.pick_candidates import preshape
 from ncgrasp.station.trial import run_trial
 from ncgrasp.station.trial.rig import get_rig
 

@@ -1,4 +1,4 @@
-"""The pick-and-place task: grasp candidates in world, IK, trajectories, timeline.
+"""The pick-and-place task planner: grasp candidates in world, IK, trajectories.
 
 Given the perceived object pose ``X_WO`` and a grasp database (poses ``X_OH``
 of the hand's ``palm`` frame H in the object frame O), :class:`PickPlanner`
@@ -24,20 +24,28 @@ In the planner's IK context the whole hand is filtered against the object
 (the fingers touch it on purpose); arm, lifter, base, bin, tray and floor are
 checked, and after the grasp the object (moved with the hand) is checked
 against the workcell and the arm.
+
+The ranking and the candidates' poses are :mod:`ncgrasp.station.pick_candidates`'s; the
+trajectory assembly and its collision checks are :mod:`ncgrasp.station.pick_trajectories`'s.
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable, Optional, Sequence
+from typing import Optional, Sequence
 
 import numpy as np
 from pydrake.geometry import CollisionFilterDeclaration, GeometrySet
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.multibody.tree import BodyIndex
 
 from ncgrasp.planning.motion.ik import ArmIk, IkConfig, IkStatus
-from ncgrasp.planning.motion.trajectory import JointLimits, JointTrajectory, TrajectoryError, path_segment, ruckig_segment
+from ncgrasp.models.hand_names import HAND_JOINTS
+from ncgrasp.planning.motion.trajectory import JointLimits, JointTrajectory
+from ncgrasp.station.build import UR5_JOINTS
 from ncgrasp.station.hand_probe import HandProbe
+from ncgrasp.station.pick_candidates import CandidatePoses, GraspCandidate, Rejected, preshape
+from ncgrasp.station.pick_trajectories import build_trajectories, check_trajectories
 from ncgrasp.station.scenario import Scenario
 
 #: m, upper bound on the distance of any hand geometry point from the palm frame's
@@ -47,49 +55,6 @@ HAND_REACH = 0.20
 #: m, drop points tried in the tray frame T (centre first, then towards the far side
 #: from the robot); all well inside the tray's inner floor (0.30 x 0.25 m)
 DROP_OFFSETS_T = ((0.0, 0.0), (0.07, -0.05), (0.0, -0.06), (0.08, 0.0))
-
-#: ranking rules: name -> function of a GraspRecord (explicit table, no getattr-by-string)
-RANKING: dict[str, Callable] = {
-    "expanded_linf": lambda rec: rec.expanded.ferrari_canny_linf,
-    "expanded_l1": lambda rec: rec.expanded.ferrari_canny_l1,
-    "standard_linf": lambda rec: rec.standard.ferrari_canny_linf,
-    "standard_l1": lambda rec: rec.standard.ferrari_canny_l1,
-}
-
-
-@dataclass(frozen=True)
-class GraspCandidate:
-    """One database grasp expressed in the world.
-
-    Attributes
-    ----------
-    grasp_id : int
-        Index of the record in the database.
-    X_WH : RigidTransform
-        Palm pose in W for the perceived object pose.
-    X_OH : RigidTransform
-        Palm pose in O (from the database).
-    q_hand : (9,) float
-        Hand joint angles at contact (HAND_JOINTS order).
-    q_open : (9,) float
-        The database's pre-shape for the approach (HAND_JOINTS order).
-    score : float
-        Value of the ranking metric.
-    metrics : dict
-        The record's standard and expanded metrics (JSON-friendly).
-    contacts : tuple of ncgrasp.planning.grasp.database.ContactRecord
-        The planned contacts (finger, flange, p_OC, n_O in O).
-    """
-
-    grasp_id: int
-    X_WH: RigidTransform
-    X_OH: RigidTransform
-    q_hand: np.ndarray
-    q_open: np.ndarray
-    score: float
-    metrics: dict
-    contacts: tuple = ()
-
 
 @dataclass
 class PickPlan:
@@ -114,58 +79,6 @@ class PickPlan:
     base_q_drop: np.ndarray = None
     tried: int = 0
     rejections: dict = field(default_factory=dict)
-
-
-def _quality_dict(q) -> dict:
-    return {"ferrari_canny_l1": float(q.ferrari_canny_l1), "ferrari_canny_linf": float(q.ferrari_canny_linf),
-            "gws_volume": float(q.gws_volume), "force_closure": bool(q.force_closure),
-            "status": str(q.status.value)}
-
-
-def rank_candidates(database, X_WO: RigidTransform, scenario: Scenario) -> list[GraspCandidate]:
-    """The database's grasps in W, best first by the scenario's ranking metric.
-
-    Ties are broken by the record id, so the order is deterministic. Grasps
-    with a non-positive or non-finite score (not in force closure) are dropped.
-    """
-    from ncgrasp.models.hand_names import HAND_JOINTS
-
-    names = tuple(database.header.joint_names)
-    if names != HAND_JOINTS:
-        raise ValueError(f"grasp database joint order {names} differs from the station's {HAND_JOINTS}")
-    score_of = RANKING[scenario.selection.ranking_metric]
-    rows = []
-    for rec in database.grasps:
-        i = int(rec.id)
-        X_OH = RigidTransform(np.asarray(rec.X_OH, dtype=float))
-        X_WH = X_WO.multiply(X_OH)
-        approach_W = X_WH.rotation().matrix()[:, 2]
-        if approach_W[2] > scenario.selection.max_approach_z:
-            continue
-        score = float(score_of(rec))
-        if not math.isfinite(score) or score <= 0.0:
-            continue
-        rows.append((-score, i, rec, X_OH, X_WH))
-    rows.sort(key=lambda r: (r[0], r[1]))
-    out = []
-    for neg, i, rec, X_OH, X_WH in rows[: scenario.selection.max_candidates]:
-        out.append(GraspCandidate(
-            grasp_id=i, X_WH=X_WH, X_OH=X_OH, q_hand=np.asarray(rec.q_hand, dtype=float).copy(),
-            q_open=np.asarray(rec.q_open, dtype=float).copy(), score=-neg,
-            metrics={"standard": _quality_dict(rec.standard), "expanded": _quality_dict(rec.expanded)},
-            contacts=tuple(rec.contacts)))
-    return out
-
-
-def preshape(q_hand: np.ndarray, open_by: float, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """Hand pre-shape for the approach: the grasp's contact pose opened by ``open_by`` rad
-    per joint, within limits (a bin leaves no room for a fully splayed hand)."""
-    return np.clip(np.asarray(q_hand) - open_by, lower, upper)
-
-
-def close_target(q_hand: np.ndarray, overshoot: float, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """Closing target beyond contact, so the torque limit (not the target) sets the force."""
-    return np.clip(np.asarray(q_hand) + overshoot, lower, upper)
 
 
 class PickPlanner:
@@ -212,9 +125,6 @@ class PickPlanner:
         self._ur5 = plant.GetModelInstanceByName("ur5")
         self._hand = plant.GetModelInstanceByName("dora_hand")
         self._base = plant.GetModelInstanceByName("mobile_base")
-        from ncgrasp.models.hand_names import HAND_JOINTS
-        from ncgrasp.station.build import UR5_JOINTS
-
         joints = [plant.GetJointByName("lifter_joint", self._lifter)]
         joints += [plant.GetJointByName(n, self._ur5) for n in UR5_JOINTS]
         self._hand_joints = [plant.GetJointByName(n, self._hand) for n in HAND_JOINTS]
@@ -250,8 +160,6 @@ class PickPlanner:
         """The hand-alone pre-filter of grasp poses (ncgrasp.station.hand_probe); its margin (m)
         exceeds the largest hand displacement the IK tolerances allow (position box corner
         plus the orientation tolerance over HAND_REACH), plus 1 mm."""
-        from ncgrasp.models.hand_names import HAND_JOINTS
-
         self._probe = HandProbe(HAND_JOINTS) if use_hand_probe else None
         self.probe_margin = (math.sqrt(3.0) * ik_cfg.position_tolerance
                              + math.radians(ik_cfg.orientation_tolerance_deg) * HAND_REACH + 0.001)
@@ -299,6 +207,11 @@ class PickPlanner:
         return self._ik
 
     @property
+    def scenario(self) -> Scenario:
+        """The scenario the planner was built for."""
+        return self._scenario
+
+    @property
     def plant(self):
         """The station's plant."""
         return self._plant
@@ -331,74 +244,31 @@ class PickPlanner:
                 self.last_collision = (query.inspector().GetName(pair.id_A), query.inspector().GetName(pair.id_B))
         return d
 
-    def _set_base(self, base_q: np.ndarray) -> None:
+    def set_base(self, base_q: np.ndarray) -> None:
+        """Set the mobile base's positions ``base_q`` (x, y, yaw) in the planning context."""
         self._plant.SetPositions(self._ctx, self._base, base_q)
 
-    def _base_turn_clear(self, turn: JointTrajectory, q_arm, q_hand, X_HO, base_q0, stride_s: float = 0.05) -> bool:
-        """Clearance along the base's yaw turn, arm held at ``q_arm``, object in hand."""
-        step = max(1, int(round(stride_s / max(turn.times[1] - turn.times[0], 1e-9))))
-        ok = True
-        for i in list(range(0, len(turn.times), step)) + [len(turn.times) - 1]:
-            b = base_q0.copy()
-            b[2] = turn.q[i, 0]
-            self._set_base(b)
-            self.set_state(q_arm, q_hand, None)
-            X_WH = self._palm.CalcPoseInWorld(self._ctx)
-            self._plant.SetFreeBodyPose(self._ctx, self._obj_body, X_WH.multiply(X_HO))
-            if self.clearance() < 0.0 or self._object_bin_clearance() < 0.0:
-                ok = False
-                break
-        self._set_base(base_q0)
-        return ok
+    def set_object_pose(self, X_WO: RigidTransform) -> None:
+        """Set the object's pose X_WO in the planning context."""
+        self._plant.SetFreeBodyPose(self._ctx, self._obj_body, X_WO)
 
-    def _finger_floor_ok(self) -> bool:
+    def carry_object(self, X_HO: RigidTransform) -> None:
+        """Put the object in the hand: its pose in W is the palm's (current state) times ``X_HO``."""
+        X_WH = self._palm.CalcPoseInWorld(self._ctx)
+        self._plant.SetFreeBodyPose(self._ctx, self._obj_body, X_WH.multiply(X_HO))
+
+    def finger_floor_ok(self) -> bool:
+        """No finger penetrates the bin floor plate deeper than ``ik.finger_floor_penetration`` (m)."""
         query = self._plant.get_geometry_query_input_port().Eval(self._ctx)
         limit = -self._scenario.ik.finger_floor_penetration
         return all(query.ComputeSignedDistancePairClosestPoints(a, b).distance >= limit
                    for a in self._finger_geoms for b in self._bin_floor)
 
-    def _object_bin_clearance(self) -> float:
+    def object_bin_clearance(self) -> float:
+        """Smallest signed distance (m) between the object and the bin."""
         query = self._plant.get_geometry_query_input_port().Eval(self._ctx)
         return min(query.ComputeSignedDistancePairClosestPoints(a, b).distance
                    for a in self._obj_geoms for b in self._bin_geoms)
-
-    def _trajectory_clear(self, traj: JointTrajectory, q_hand, X_HO: Optional[RigidTransform],
-                          X_WO: RigidTransform, stride_s: float = 0.05,
-                          object_bin_min: Optional[float] = None) -> bool:
-        """Every ~stride_s sample keeps clearance >= 0 (object in hand when X_HO is given;
-        then also object-bin clearance >= ``object_bin_min`` when given)."""
-        step = max(1, int(round(stride_s / max(traj.times[1] - traj.times[0], 1e-9))))
-        idx = list(range(0, len(traj.times), step)) + [len(traj.times) - 1]
-        for i in idx:
-            self.set_state(traj.q[i], q_hand, X_WO)
-            if X_HO is not None:
-                X_WH = self._palm.CalcPoseInWorld(self._ctx)
-                self._plant.SetFreeBodyPose(self._ctx, self._obj_body, X_WH.multiply(X_HO))
-            if self.clearance() < 0.0 or not self._finger_floor_ok():
-                return False
-            if object_bin_min is not None and self._object_bin_clearance() < object_bin_min:
-                return False
-        return True
-
-    def _line(self, q_from, X_from: RigidTransform, X_to: RigidTransform, q_hand, X_WO, X_HO, rng):
-        """IK samples of the straight palm motion X_from -> X_to (same orientation)."""
-        n = self._scenario.trajectory.cartesian_steps
-        qs = [np.asarray(q_from, dtype=float)]
-        for s in np.linspace(0.0, 1.0, n)[1:]:
-            p = (1 - s) * X_from.translation() + s * X_to.translation()
-            self.set_state(qs[-1], q_hand, X_WO)
-            if X_HO is not None:  # object moves with the hand
-                self._plant.SetFreeBodyPose(self._ctx, self._obj_body,
-                                            RigidTransform(X_from.rotation(), p).multiply(X_HO))
-            res = self._ik.solve(self._ctx, RigidTransform(X_to.rotation(), p), qs[-1], rng, collision=False)
-            if not res.ok:
-                self.last_line_failure = "ik"
-                return None
-            if np.max(np.abs(res.q_active - qs[-1])) > 0.5:
-                self.last_line_failure = "jump"
-                return None
-            qs.append(res.q_active)
-        return np.array(qs)
 
     # ------------------------------------------------------------------- main
     def plan(self, q_start: np.ndarray, X_WO: RigidTransform, candidates: Sequence[GraspCandidate],
@@ -426,7 +296,7 @@ class PickPlanner:
         for k, cand in enumerate(candidates):
             try:
                 plan = self._plan_candidate(q_start, X_WO, cand, X_WT, p_OCm, base_q0, rng)
-            except _Rejected as r:
+            except Rejected as r:
                 rejections[r.reason] = rejections.get(r.reason, 0) + 1
                 continue
             plan.tried, plan.rejections = k + 1, rejections
@@ -435,45 +305,45 @@ class PickPlanner:
 
     def _plan_candidate(self, q_start, X_WO, cand: GraspCandidate, X_WT, p_OCm, base_q0, rng) -> PickPlan:
         """One candidate: IK of grasp, pregrasp, lift and drop; trajectories; their
-        collision checks.  Raises :class:`_Rejected` at the first step that fails."""
-        g = _CandidatePoses.of(cand, self._scenario.trajectory,
+        collision checks.  Raises :class:`Rejected` at the first step that fails."""
+        g = CandidatePoses.of(cand, self._scenario.trajectory,
                                preshape(cand.q_hand, self._scenario.hand.preshape_open,
                                         self.hand_lower, self.hand_upper))
         q_grasp = self._solve_grasp(q_start, X_WO, g, rng)
         q_pre = self._solve_pregrasp(q_grasp, X_WO, g, rng)
         q_lift, lift_by_lifter = self._solve_lift(q_grasp, cand, g, rng)
         q_drop, base_drop = self._solve_drop(q_lift, cand, g, X_WT, p_OCm, base_q0, rng)
-        segments = self._build_trajectories(q_start, q_pre, q_drop, base_q0, base_drop, lift_by_lifter,
-                                            X_WO, cand, g, rng)
-        self._check_trajectories(segments, X_WO, cand, g, base_q0, base_drop)
+        segments = build_trajectories(self, q_start, q_pre, q_drop, base_q0, base_drop, lift_by_lifter,
+                                      X_WO, cand, g, rng)
+        check_trajectories(self, segments, X_WO, cand, g, base_q0, base_drop)
         to_pre, appr, lift, base_turn, transport = segments
         return PickPlan(cand, q_pre, appr.q[-1], lift.q[-1], q_drop, to_pre, appr, lift, base_turn,
                         transport, base_q_start=base_q0.copy(), base_q_drop=base_drop.copy())
 
-    def _solve_grasp(self, q_start, X_WO, g: "_CandidatePoses", rng) -> np.ndarray:
+    def _solve_grasp(self, q_start, X_WO, g: CandidatePoses, rng) -> np.ndarray:
         """Grasp IK with the hand pre-shaped (closing is then torque-limited physics; a
         fingertip may meet the bin floor, as in reality), after the hand-alone pre-filter."""
         self.set_state(q_start, g.q_pre_hand, X_WO)
         if self._hand_blocked(g.X_WH, g.q_pre_hand, rng):
-            raise _Rejected(f"grasp_ik_{IkStatus.EE_COLLISION.value}")
+            raise Rejected(f"grasp_ik_{IkStatus.EE_COLLISION.value}")
         res = self._ik.solve(self._ctx, g.X_WH, q_start, rng)
         if not res.ok:
-            raise _Rejected(f"grasp_ik_{res.status.value}")
+            raise Rejected(f"grasp_ik_{res.status.value}")
         q_grasp = res.q_active
         self.set_state(q_grasp, g.q_pre_hand, X_WO)
-        if not self._finger_floor_ok():
-            raise _Rejected("grasp_fingers_in_floor")
+        if not self.finger_floor_ok():
+            raise Rejected("grasp_fingers_in_floor")
         return q_grasp
 
-    def _solve_pregrasp(self, q_grasp, X_WO, g: "_CandidatePoses", rng) -> np.ndarray:
+    def _solve_pregrasp(self, q_grasp, X_WO, g: CandidatePoses, rng) -> np.ndarray:
         """IK of the pregrasp pose (backed off along the approach axis)."""
         self.set_state(q_grasp, g.q_pre_hand, X_WO)
         res = self._ik.solve(self._ctx, g.X_pre, q_grasp, rng)
         if not res.ok:
-            raise _Rejected("pregrasp_ik")
+            raise Rejected("pregrasp_ik")
         return res.q_active
 
-    def _solve_lift(self, q_grasp, cand: GraspCandidate, g: "_CandidatePoses", rng) -> tuple[np.ndarray, bool]:
+    def _solve_lift(self, q_grasp, cand: GraspCandidate, g: CandidatePoses, rng) -> tuple[np.ndarray, bool]:
         """The lift configuration: by the lifter (prismatic, +z) alone when its range
         allows, else by arm IK.  -> (q_lift, lift_by_lifter)."""
         lift_height = self._scenario.trajectory.lift_height
@@ -484,10 +354,10 @@ class PickPlanner:
         self.set_state(q_grasp, cand.q_hand, g.X_lift.multiply(g.X_HO))
         res = self._ik.solve(self._ctx, g.X_lift, q_grasp, rng)
         if not res.ok:
-            raise _Rejected("lift_ik")
+            raise Rejected("lift_ik")
         return res.q_active, False
 
-    def _solve_drop(self, q_lift, cand: GraspCandidate, g: "_CandidatePoses", X_WT, p_OCm, base_q0,
+    def _solve_drop(self, q_lift, cand: GraspCandidate, g: CandidatePoses, X_WT, p_OCm, base_q0,
                     rng) -> tuple[np.ndarray, np.ndarray]:
         """Drop: turn the mobile base about its vertical axis so the object's centre of
         mass faces the tray (the arm keeps its shape: no sweep into the lifter mast), then
@@ -504,60 +374,13 @@ class PickPlanner:
             b1[2] += turn
             R = RotationMatrix(RollPitchYaw(0, 0, turn)).multiply(g.X_lift.rotation())
             X_drop = RigidTransform(R, p_target - R.multiply(g.X_HO.multiply(p_OCm)))
-            self._set_base(b1)
+            self.set_base(b1)
             self.set_state(q_lift, cand.q_hand, X_drop.multiply(g.X_HO))
             res = self._ik.solve(self._ctx, X_drop, q_lift, rng)
-            self._set_base(base_q0)
+            self.set_base(base_q0)
             if res.ok:
                 return res.q_active, b1
-        raise _Rejected("drop_ik")
-
-    def _build_trajectories(self, q_start, q_pre, q_drop, base_q0, base_drop, lift_by_lifter, X_WO,
-                            cand: GraspCandidate, g: "_CandidatePoses", rng) -> tuple:
-        """ruckig trajectories: start -> pregrasp (joint space), pregrasp -> grasp (a
-        straight Cartesian line, IK-sampled), grasp -> lift (by the lifter, or an
-        IK-sampled line), the base's yaw turn, lift -> drop (joint space).
-        -> (to_pregrasp, approach, lift, base_turn, transport)."""
-        t = self._scenario.trajectory
-        try:
-            base_turn = ruckig_segment(base_q0[2:3], base_drop[2:3], self.base_limits, t.sample_dt)
-            to_pre = ruckig_segment(q_start, q_pre, self.limits, t.sample_dt)
-            q_line = self._line(q_pre, g.X_pre, g.X_WH, g.q_pre_hand, X_WO, None, rng)
-            if q_line is None:
-                raise _Rejected(f"approach_line_{self.last_line_failure}")
-            appr = path_segment(q_line, self.limits, t.sample_dt)
-            if lift_by_lifter:
-                q_top = appr.q[-1].copy()
-                q_top[0] += t.lift_height
-                lift = ruckig_segment(appr.q[-1], q_top, self.limits, t.sample_dt)
-            else:
-                q_up = self._line(appr.q[-1], g.X_WH, g.X_lift, cand.q_hand, X_WO, g.X_HO, rng)
-                if q_up is None:
-                    raise _Rejected(f"lift_line_{self.last_line_failure}")
-                lift = path_segment(q_up, self.limits, t.sample_dt)
-            transport = ruckig_segment(lift.q[-1], q_drop, self.limits, t.sample_dt)
-        except TrajectoryError:
-            raise _Rejected("trajectory") from None
-        return to_pre, appr, lift, base_turn, transport
-
-    def _check_trajectories(self, segments, X_WO, cand: GraspCandidate, g: "_CandidatePoses", base_q0,
-                            base_drop) -> None:
-        """Every trajectory collision-checked on its samples (the object follows the hand
-        after the grasp); raises :class:`_Rejected` naming the first one that collides."""
-        to_pre, appr, lift, base_turn, transport = segments
-        if not self._trajectory_clear(to_pre, g.q_pre_hand, None, X_WO):
-            raise _Rejected("collision_to_pregrasp")
-        if not self._trajectory_clear(appr, g.q_pre_hand, None, X_WO):
-            raise _Rejected("collision_approach")
-        if not self._trajectory_clear(lift, cand.q_hand, g.X_HO, X_WO, object_bin_min=-0.003):
-            raise _Rejected("collision_lift")
-        if not self._base_turn_clear(base_turn, lift.q[-1], cand.q_hand, g.X_HO, base_q0):
-            raise _Rejected("collision_base_turn")
-        self._set_base(base_drop)
-        clear = self._trajectory_clear(transport, cand.q_hand, g.X_HO, X_WO, object_bin_min=0.0)
-        self._set_base(base_q0)
-        if not clear:
-            raise _Rejected("collision_transport")
+        raise Rejected("drop_ik")
 
 def _ik_config(ik) -> IkConfig:
     """The IK's settings from the scenario's ``ik`` section (the orientation tolerance in rad)."""
@@ -587,37 +410,5 @@ def _instance_geometries(plant, instance) -> list:
             for gid in plant.GetCollisionGeometriesForBody(plant.get_body(bi))]
 
 
-class _Rejected(Exception):
-    """A candidate failed one step of :meth:`PickPlanner._plan_candidate`; ``reason`` is
-    the rejection's name (a key of ``PickPlan.rejections``)."""
-
-    def __init__(self, reason: str):
-        super().__init__(reason)
-        self.reason = reason
-
-
-@dataclass(frozen=True)
-class _CandidatePoses:
-    """The fixed poses of one candidate: palm at the grasp ``X_WH``, the pregrasp
-    ``X_pre`` (backed off along the approach axis, the palm's z), the lift ``X_lift``
-    (straight up), the object in the palm ``X_HO`` and the approach pre-shape."""
-
-    X_WH: RigidTransform
-    X_pre: RigidTransform
-    X_lift: RigidTransform
-    X_HO: RigidTransform
-    q_pre_hand: np.ndarray
-
-    @classmethod
-    def of(cls, cand: GraspCandidate, t, q_pre_hand: np.ndarray) -> "_CandidatePoses":
-        X_WH = cand.X_WH
-        approach = X_WH.rotation().matrix()[:, 2]
-        X_pre = RigidTransform(X_WH.rotation(), X_WH.translation() - t.approach_distance * approach)
-        X_lift = RigidTransform(X_WH.rotation(), X_WH.translation() + np.array([0, 0, t.lift_height]))
-        return cls(X_WH, X_pre, X_lift, cand.X_OH.inverse(), q_pre_hand)
-
-
 def _body_index(i: int):
-    from pydrake.multibody.tree import BodyIndex
-
     return BodyIndex(i)

@@ -183,7 +183,7 @@ def test_push_profile():
 
 def test_select_grasps_top_then_seeded_random():
     from ncgrasp.station.hold.setup import select_grasps
-    from ncgrasp.station.task import RANKING
+    from ncgrasp.station.pick_candidates import RANKING
     from ncgrasp.station.trial import load_database
 
     sc = load_scenario(None, ["object_name=duck", "planner=nc", _db_override("duck", "nc")])

@@ -32,7 +32,7 @@ import numpy as np
 from ncgrasp.station.closing.squeeze import Squeeze, balanced_squeeze, hand_kinematics
 from ncgrasp.station.timeline import HandStep
 from ncgrasp.station.scenario import Scenario
-from ncgrasp.station.task import close_target, preshape
+from ncgrasp.station.pick_candidates import close_target, preshape
 
 __all__ = ["ClosingCommand", "closing_command", "approach_preshape", "run_closing", "planned_squeeze"]
 

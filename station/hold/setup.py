@@ -41,7 +41,7 @@ from ncgrasp.station.closing.command import ClosingCommand, approach_preshape, c
 from ncgrasp.station.hold.push import ObjectPush, PushProfile
 from ncgrasp.station.trial.physics import finger_friction, set_object_physics
 from ncgrasp.station.scenario import Scenario
-from ncgrasp.station.task import RANKING
+from ncgrasp.station.pick_candidates import RANKING
 
 __all__ = ["LabPhysics", "lab_physics", "HoldLab", "get_lab", "select_grasps"]
 

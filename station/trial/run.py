@@ -49,7 +49,7 @@ from ncgrasp.station.trial.database_loading import load_database
 from ncgrasp.station.trial.classify import Outcome
 from ncgrasp.station.trial.execution import execute_pick, plan_closing, set_pick_timeline
 from ncgrasp.station.scenario import Scenario
-from ncgrasp.station.task import rank_candidates
+from ncgrasp.station.pick_candidates import rank_candidates
 from ncgrasp.station.trial.draws import draw_parameters, reset_rig
 from ncgrasp.station.trial.outcome import classify_pick, delivery_region, finish_unplanned
 from ncgrasp.station.trial.result import DIVERGED_PREFIX, TrialResult

@@ -1,0 +1,144 @@
+"""The pick's grasp candidates: a database's grasps in the world, ranked by one rule.
+
+:func:`rank_candidates` expresses the database's palm poses ``X_OH`` in W for the
+perceived object pose ``X_WO`` and ranks them by ``scenario.selection.ranking_metric``
+(:data:`RANKING`), best first; :class:`CandidatePoses` are one candidate's fixed palm
+poses (grasp, pregrasp, lift); :func:`preshape` and :func:`close_target` are the hand's
+approach pre-shape and closing target around the grasp's contact angles. A step of
+the planner (:class:`ncgrasp.station.task.PickPlanner`) that fails for a candidate
+raises :class:`Rejected`.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+from pydrake.math import RigidTransform
+
+from ncgrasp.models.hand_names import HAND_JOINTS
+from ncgrasp.station.scenario import Scenario
+
+#: ranking rules: name -> function of a GraspRecord (explicit table, no getattr-by-string)
+RANKING: dict[str, Callable] = {
+    "expanded_linf": lambda rec: rec.expanded.ferrari_canny_linf,
+    "expanded_l1": lambda rec: rec.expanded.ferrari_canny_l1,
+    "standard_linf": lambda rec: rec.standard.ferrari_canny_linf,
+    "standard_l1": lambda rec: rec.standard.ferrari_canny_l1,
+}
+
+
+@dataclass(frozen=True)
+class GraspCandidate:
+    """One database grasp expressed in the world.
+
+    Attributes
+    ----------
+    grasp_id : int
+        Index of the record in the database.
+    X_WH : RigidTransform
+        Palm pose in W for the perceived object pose.
+    X_OH : RigidTransform
+        Palm pose in O (from the database).
+    q_hand : (9,) float
+        Hand joint angles at contact (HAND_JOINTS order).
+    q_open : (9,) float
+        The database's pre-shape for the approach (HAND_JOINTS order).
+    score : float
+        Value of the ranking metric.
+    metrics : dict
+        The record's standard and expanded metrics (JSON-friendly).
+    contacts : tuple of ncgrasp.planning.grasp.database.ContactRecord
+        The planned contacts (finger, flange, p_OC, n_O in O).
+    """
+
+    grasp_id: int
+    X_WH: RigidTransform
+    X_OH: RigidTransform
+    q_hand: np.ndarray
+    q_open: np.ndarray
+    score: float
+    metrics: dict
+    contacts: tuple = ()
+
+
+def quality_dict(q) -> dict:
+    """A record's metrics (a ``GraspQuality``) as a JSON-friendly dict."""
+    return {"ferrari_canny_l1": float(q.ferrari_canny_l1), "ferrari_canny_linf": float(q.ferrari_canny_linf),
+            "gws_volume": float(q.gws_volume), "force_closure": bool(q.force_closure),
+            "status": str(q.status.value)}
+
+
+def rank_candidates(database, X_WO: RigidTransform, scenario: Scenario) -> list[GraspCandidate]:
+    """The database's grasps in W, best first by the scenario's ranking metric.
+
+    Ties are broken by the record id, so the order is deterministic. Grasps
+    with a non-positive or non-finite score (not in force closure) are dropped.
+    """
+    names = tuple(database.header.joint_names)
+    if names != HAND_JOINTS:
+        raise ValueError(f"grasp database joint order {names} differs from the station's {HAND_JOINTS}")
+    score_of = RANKING[scenario.selection.ranking_metric]
+    rows = []
+    for rec in database.grasps:
+        i = int(rec.id)
+        X_OH = RigidTransform(np.asarray(rec.X_OH, dtype=float))
+        X_WH = X_WO.multiply(X_OH)
+        approach_W = X_WH.rotation().matrix()[:, 2]
+        if approach_W[2] > scenario.selection.max_approach_z:
+            continue
+        score = float(score_of(rec))
+        if not math.isfinite(score) or score <= 0.0:
+            continue
+        rows.append((-score, i, rec, X_OH, X_WH))
+    rows.sort(key=lambda r: (r[0], r[1]))
+    out = []
+    for neg, i, rec, X_OH, X_WH in rows[: scenario.selection.max_candidates]:
+        out.append(GraspCandidate(
+            grasp_id=i, X_WH=X_WH, X_OH=X_OH, q_hand=np.asarray(rec.q_hand, dtype=float).copy(),
+            q_open=np.asarray(rec.q_open, dtype=float).copy(), score=-neg,
+            metrics={"standard": quality_dict(rec.standard), "expanded": quality_dict(rec.expanded)},
+            contacts=tuple(rec.contacts)))
+    return out
+
+
+def preshape(q_hand: np.ndarray, open_by: float, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Hand pre-shape for the approach: the grasp's contact pose opened by ``open_by`` rad
+    per joint, within limits (a bin leaves no room for a fully splayed hand)."""
+    return np.clip(np.asarray(q_hand) - open_by, lower, upper)
+
+
+def close_target(q_hand: np.ndarray, overshoot: float, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Closing target beyond contact, so the torque limit (not the target) sets the force."""
+    return np.clip(np.asarray(q_hand) + overshoot, lower, upper)
+
+
+class Rejected(Exception):
+    """A candidate failed one step of :meth:`ncgrasp.station.task.PickPlanner.plan`; ``reason`` is
+    the rejection's name (a key of ``PickPlan.rejections``)."""
+
+    def __init__(self, reason: str):
+        super().__init__(reason)
+        self.reason = reason
+
+
+@dataclass(frozen=True)
+class CandidatePoses:
+    """The fixed poses of one candidate: palm at the grasp ``X_WH``, the pregrasp
+    ``X_pre`` (backed off along the approach axis, the palm's z), the lift ``X_lift``
+    (straight up), the object in the palm ``X_HO`` and the approach pre-shape."""
+
+    X_WH: RigidTransform
+    X_pre: RigidTransform
+    X_lift: RigidTransform
+    X_HO: RigidTransform
+    q_pre_hand: np.ndarray
+
+    @classmethod
+    def of(cls, cand: GraspCandidate, t, q_pre_hand: np.ndarray) -> "CandidatePoses":
+        X_WH = cand.X_WH
+        approach = X_WH.rotation().matrix()[:, 2]
+        X_pre = RigidTransform(X_WH.rotation(), X_WH.translation() - t.approach_distance * approach)
+        X_lift = RigidTransform(X_WH.rotation(), X_WH.translation() + np.array([0, 0, t.lift_height]))
+        return cls(X_WH, X_pre, X_lift, cand.X_OH.inverse(), q_pre_hand)
