@@ -7,7 +7,7 @@ table(s) on stdout as before and also writes them, as Markdown, to
     {"name": "table1", "command": "ncgrasp table1 --grasps 100 --out X",
      "commit": "abc1234", "date": "2026-12-16"}
 
-``ncgrasp docs-sync`` (:mod:`ncgrasp.experiments.docs_sync`) copies the file
+``ncgrasp docs-sync`` (:mod:`ncgrasp.experiments.tools.docs_sync`) copies the file
 verbatim into a ``docs/results/<area>.md`` page between markers built from the
 sidecar.  ``commit`` is the source tree's ``git rev-parse --short HEAD`` (with
 ``-dirty`` when it has uncommitted changes; ``unknown`` outside a checkout).

@@ -16,7 +16,7 @@ for every ranked candidate, in the planner's own IK context:
   IK solution found WITHOUT the distance constraint (which pair blocks it).
 
 Nothing depends on which planner produced the database. The command line is
-``ncgrasp diagnose-ik`` (:mod:`ncgrasp.experiments.diagnose_ik`).
+``ncgrasp diagnose-ik`` (:mod:`ncgrasp.experiments.tools.diagnose_ik`).
 """
 from __future__ import annotations
 

@@ -9,8 +9,8 @@ from distributed import Client, LocalCluster  # noqa: E402
 from campaign_fakes import fake_trial  # noqa: E402
 from ncgrasp.experiments.campaign.rows import execute_trial, row_key  # noqa: E402
 from ncgrasp.experiments.campaign.specs import make_specs  # noqa: E402
-from ncgrasp.experiments.executors import DaskExecutor  # noqa: E402
-from ncgrasp.experiments.table2 import CampaignConfig, run_campaign  # noqa: E402
+from ncgrasp.experiments.campaign.executors import DaskExecutor  # noqa: E402
+from ncgrasp.experiments.paper.table2 import CampaignConfig, run_campaign  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -12,7 +12,7 @@ import pytest
 from campaign_fakes import fake_trial
 from ncgrasp.experiments.campaign.rows import execute_trial, row_key
 from ncgrasp.experiments.campaign.specs import TrialSpec, make_specs, trial_id, trial_seed
-from ncgrasp.experiments.executors import LocalExecutor
+from ncgrasp.experiments.campaign.executors import LocalExecutor
 
 TESTS = Path(__file__).resolve().parent
 

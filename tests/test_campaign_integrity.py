@@ -15,8 +15,8 @@ import pytest
 from ncgrasp.experiments.campaign import fingerprint as fpm
 from ncgrasp.experiments.campaign.rows import rerun_on_resume, row_key
 from ncgrasp.experiments.errors import UsageError
-from ncgrasp.experiments.results_log import read_rows
-from ncgrasp.experiments.table2 import CampaignConfig, run_campaign
+from ncgrasp.experiments.campaign.results_log import read_rows
+from ncgrasp.experiments.paper.table2 import CampaignConfig, run_campaign
 
 TESTS = Path(__file__).resolve().parent
 REPO = TESTS.parent

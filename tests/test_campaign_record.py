@@ -20,8 +20,8 @@ from ncgrasp.experiments.campaign.record import (SPEC_OUTCOMES, Recorder, Record
 from ncgrasp.experiments.campaign.rows import row_key
 from ncgrasp.experiments.campaign.specs import make_specs
 from ncgrasp.experiments.cli import main
-from ncgrasp.experiments.results_log import read_rows
-from ncgrasp.experiments.table2 import CampaignConfig, run_campaign
+from ncgrasp.experiments.campaign.results_log import read_rows
+from ncgrasp.experiments.paper.table2 import CampaignConfig, run_campaign
 
 import campaign_fakes
 

@@ -5,7 +5,7 @@ import pytest
 from ncgrasp.experiments.campaign.metric_outcome import metric_vs_outcome, metric_vs_outcome_markdown
 from ncgrasp.experiments.campaign.paper import PAPER_TABLE2
 from ncgrasp.experiments.campaign.report import summarize, table2_markdown
-from ncgrasp.experiments.stats import fisher_2x2, wilson
+from ncgrasp.experiments.campaign.stats import fisher_2x2, wilson
 
 
 def _rows(spec):

@@ -13,8 +13,8 @@ import pytest
 
 from ncgrasp.experiments.campaign.rows import row_key
 from ncgrasp.experiments.errors import UsageError
-from ncgrasp.experiments.results_log import ResultsLog, read_rows, repair
-from ncgrasp.experiments.table2 import CampaignConfig, run_campaign
+from ncgrasp.experiments.campaign.results_log import ResultsLog, read_rows, repair
+from ncgrasp.experiments.paper.table2 import CampaignConfig, run_campaign
 
 TESTS = Path(__file__).resolve().parent
 FAKE = "campaign_fakes:fake_trial"

@@ -6,7 +6,7 @@ import json
 import pytest
 
 from ncgrasp.experiments.cli import main
-from ncgrasp.experiments.compare_runs import compare, differing_fields
+from ncgrasp.experiments.tools.compare_runs import compare, differing_fields
 
 
 def _row(tid: str, outcome: str = "success", slip: float = 0.004, wall: float = 5.0, pid: int = 11) -> dict:

@@ -1,7 +1,7 @@
-"""The fidelity-goals table of a hold-test summary (experiments/hold_goals.py) on hand-made cells."""
+"""The fidelity-goals table of a hold-test summary (experiments/labs/hold_goals.py) on hand-made cells."""
 from __future__ import annotations
 
-from ncgrasp.experiments.hold_goals import GOALS, goals_markdown
+from ncgrasp.experiments.labs.hold_goals import GOALS, goals_markdown
 
 
 def _cell(touch, err50, err90, rest, fc_hold, auc):

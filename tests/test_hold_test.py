@@ -18,7 +18,7 @@ import pytest
 
 pytest.importorskip("pydrake", reason="the hold-test lab needs Drake")
 
-from ncgrasp.experiments.hold_report import cell_summary, spearman_ci  # noqa: E402
+from ncgrasp.experiments.labs.hold_report import cell_summary, spearman_ci  # noqa: E402
 from ncgrasp.station.scenario import load_scenario  # noqa: E402
 
 GOLDEN_DBS = Path(__file__).resolve().parent / "golden" / "regression_dbs"

@@ -16,7 +16,7 @@ from ncgrasp.experiments.campaign.html_report import load_hold, markdown_to_html
 from ncgrasp.experiments.campaign.record import parse_record_spec
 from ncgrasp.experiments.campaign.report_plots import roc_points
 from ncgrasp.experiments.errors import UsageError
-from ncgrasp.experiments.table2 import CampaignConfig, run_campaign
+from ncgrasp.experiments.paper.table2 import CampaignConfig, run_campaign
 
 from headless_chromium import find_chromium, image_stats, load_page
 

@@ -169,7 +169,7 @@ def test_lift_test_cli_replays_a_campaign_row(open_hand_run, tmp_path):
 
 def test_drawn_overrides_fix_one_value_or_are_refused():
     from ncgrasp.experiments.errors import UsageError
-    from ncgrasp.experiments.lift_test_cli import drawn_overrides
+    from ncgrasp.experiments.labs.lift_test import drawn_overrides
 
     assert drawn_overrides([]) == {}
     assert drawn_overrides(["hand.guarded.squeeze_hold_kp=0"]) == {}

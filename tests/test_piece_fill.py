@@ -65,7 +65,7 @@ def test_bad_input():
 
 
 def test_piece_fill_markdown_rows():
-    from ncgrasp.experiments.piece_fill_cli import markdown
+    from ncgrasp.experiments.labs.piece_fill import markdown
 
     md = markdown([("duck", "concave-edge points", fill_summary(np.array([0.002, -0.001, 0.0005]))),
                    ("box", "nc contacts", fill_summary(np.zeros(0)))])

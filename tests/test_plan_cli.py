@@ -95,7 +95,7 @@ def test_table1_and_fig10_tiny(tmp_path, capsys):
 def test_edge_of_points_finds_the_edge_a_point_lies_on():
     from types import SimpleNamespace
 
-    from ncgrasp.experiments.edge_choice import edge_of_points
+    from ncgrasp.experiments.paper.edge_choice import edge_of_points
 
     edges = SimpleNamespace(points=np.array([[[0, 0, 0], [1, 0, 0]], [[0, 1, 0], [0, 1, 1]], [[2, 2, 2], [3, 2, 2]]], float))
     pts = np.array([[0.3, 0.0, 0.0], [0.0, 1.0, 0.7], [2.5, 2.0, 2.0], [1.2, 0.1, 0.0]])

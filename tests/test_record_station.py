@@ -11,7 +11,7 @@ import pytest
 
 from ncgrasp.experiments.campaign.record import parse_record_spec
 from ncgrasp.experiments.campaign.rows import row_key
-from ncgrasp.experiments.table2 import CampaignConfig, run_campaign
+from ncgrasp.experiments.paper.table2 import CampaignConfig, run_campaign
 
 from headless_chromium import find_chromium, image_stats, load_page
 

@@ -52,7 +52,7 @@ def _station_available() -> str | None:
 
 def run_mini_campaign(out: Path) -> dict:
     """Run the mini-campaign; return ``{trial_id: {"seed", "outcome"}}`` and the rows."""
-    from ncgrasp.experiments.table2 import CampaignConfig, run_campaign
+    from ncgrasp.experiments.paper.table2 import CampaignConfig, run_campaign
 
     cfg = CampaignConfig(objects=OBJECTS, planners=PLANNERS, n_trials=TRIALS_PER_CELL,
                          master_seed=MASTER_SEED, out=out, workers=2, timeout_s=600.0,

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from ncgrasp.experiments import cli
-from ncgrasp.experiments.docs_sync import begin_marker, end_marker, sync_text
+from ncgrasp.experiments.tools.docs_sync import begin_marker, end_marker, sync_text
 from ncgrasp.experiments.results_md import markdown_table, read_sidecar, write_results
 
 BOX_TOP = ["--set", "object.drop_orientation=upright", "--set", "selection.max_approach_z=-0.9"]

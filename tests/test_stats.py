@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from ncgrasp.experiments.stats import StatStatus, fisher_2x2, roc_auc, wilson
+from ncgrasp.experiments.campaign.stats import StatStatus, fisher_2x2, roc_auc, wilson
 
 
 @pytest.mark.parametrize("k,n,low,high", [

@@ -2,7 +2,7 @@
 
 :func:`validate_config` checks the arguments and ``--out`` (nothing is created);
 :func:`campaign_specs` lists the trials, with the per-cell database of
-``--grasp-db-dir`` pinned.  Used by ``ncgrasp table2`` (:mod:`ncgrasp.experiments.table2`).
+``--grasp-db-dir`` pinned.  Used by ``ncgrasp table2`` (:mod:`ncgrasp.experiments.paper.table2`).
 """
 from __future__ import annotations
 

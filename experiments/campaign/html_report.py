@@ -27,7 +27,7 @@ from ncgrasp.experiments.campaign.record import replay_links
 from ncgrasp.experiments.campaign.report import LOADED_FINGER_N, ROW_LABELS, cell_key, closing_finger_forces, loss_phase
 from ncgrasp.experiments.campaign.rows import METRIC_KEYS
 from ncgrasp.experiments.errors import UsageError
-from ncgrasp.experiments.stats import wilson
+from ncgrasp.experiments.campaign.stats import wilson
 from ncgrasp.models.fileio import write_atomic
 
 HOLD_SUMMARY = "summary.md"

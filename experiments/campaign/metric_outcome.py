@@ -13,7 +13,7 @@ from __future__ import annotations
 from typing import Any, Mapping, Sequence
 
 from ncgrasp.experiments.campaign.rows import METRIC_KEYS
-from ncgrasp.experiments.stats import roc_auc
+from ncgrasp.experiments.campaign.stats import roc_auc
 
 METRIC_LABELS: dict[str, str] = {
     "standard_fc": "standard FC (Ferrari–Canny L1)",

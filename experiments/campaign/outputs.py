@@ -42,7 +42,7 @@ def report_only(cfg: CampaignConfig, specs: Sequence[TrialSpec], log_path: Path,
     campaign may still be running, under another checkout).
     """
     from ncgrasp.experiments.campaign.rows import check_row
-    from ncgrasp.experiments.results_log import scan
+    from ncgrasp.experiments.campaign.results_log import scan
 
     if not log_path.exists():
         raise UsageError(f"--report-only: no {log_path}")

@@ -26,7 +26,7 @@ from typing import Any, Mapping, Sequence
 
 from ncgrasp.experiments.campaign.paper import PAPER_TABLE2
 from ncgrasp.experiments.campaign.rows import OUTCOMES
-from ncgrasp.experiments.stats import fisher_2x2, wilson
+from ncgrasp.experiments.campaign.stats import fisher_2x2, wilson
 
 #: Table II's row labels.
 ROW_LABELS: dict[str, str] = {

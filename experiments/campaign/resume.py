@@ -37,7 +37,7 @@ def load_previous(cfg: CampaignConfig, specs: Sequence[TrialSpec], log_path: Pat
         names what differs).
     """
     from ncgrasp.experiments.campaign.rows import check_row, rerun_on_resume
-    from ncgrasp.experiments.results_log import read_rows, remove_rows, repair
+    from ncgrasp.experiments.campaign.results_log import read_rows, remove_rows, repair
 
     if not log_path.exists() or log_path.stat().st_size == 0:
         return PreviousRows({}, [])

@@ -1,6 +1,6 @@
 """The child process that runs trials for an executor.
 
-Usage (started by :mod:`ncgrasp.experiments.executors`, not by hand)::
+Usage (started by :mod:`ncgrasp.experiments.campaign.executors`, not by hand)::
 
     python -m ncgrasp.experiments.campaign.worker package.module:function
 

@@ -9,7 +9,7 @@ seed: 0                    # default trial seed (the CLI's --seed overrides it)
 grasp_db: null             # a grasp database file; null = the user cache (ncgrasp.planning.grasp.database_cache)
 
 plant:
-  time_step: 0.004                       # s, discrete MultibodyPlant step (same outcomes as 0.002 on the bench seeds, ~2x faster: experiments/bench_trial.py)
+  time_step: 0.004                       # s, discrete MultibodyPlant step (same outcomes as 0.002 on the bench seeds, ~2x faster: experiments/bench/trial.py)
   contact_model: hydroelastic_with_fallback  # point | hydroelastic_with_fallback | hydroelastic (point contact lets a resting box chatter: one point per pair)
   discrete_contact_approximation: lagged # SAP family: sap | lagged | similar
   penetration_allowance: 0.001           # m, sets point-contact stiffness for bodies without compliance

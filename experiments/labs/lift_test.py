@@ -24,7 +24,7 @@ slip in the palm during the lift) and ``lift.md`` (per cell: held, held
 with sliding, lost, and how often the rig's held/lost agrees with the
 trial's), with a sidecar for ``ncgrasp docs-sync`` (``--name``, default
 ``lift``). ``--workers W`` runs the replays in the campaign engine's process
-pool (:mod:`ncgrasp.experiments.pool`); each worker receives its source trial row
+pool (:mod:`ncgrasp.experiments.campaign.pool`); each worker receives its source trial row
 with its job (the spec's ``payload``).
 
 ``--compare DIR...`` (no simulation) puts earlier runs of the same trials side by
@@ -42,11 +42,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-from ncgrasp.experiments.cells import cell_database, cell_scenario
+from ncgrasp.experiments.labs.cells import cell_database, cell_scenario
 from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_dir, make_output_dir
 
 #: the trial-function path the process pool runs (see :func:`run_lift_spec`)
-LIFT_FN = "ncgrasp.experiments.lift_test_cli:run_lift_spec"
+LIFT_FN = "ncgrasp.experiments.labs.lift_test:run_lift_spec"
 #: station outcomes whose object stayed in the hand through the lift
 _STATION_HELD = {"success", "success_sliding"}
 STATUSES = ("held", "held_sliding", "lost", "error")
@@ -303,7 +303,7 @@ def _run(jobs, args) -> list[dict]:
             bar.update(1)
     else:
         from ncgrasp.experiments.campaign.specs import TrialSpec
-        from ncgrasp.experiments.pool import run_pool
+        from ncgrasp.experiments.campaign.pool import run_pool
 
         specs = [TrialSpec(j["trial_id"], j["object_name"], j["planner"], j["index"], j["seed"],
                            j["master_seed"], tuple(args.overrides), payload=j) for j in jobs]

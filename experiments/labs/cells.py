@@ -1,7 +1,7 @@
 """One object × planner cell of the hold and lift rigs: its scenario and its grasp database.
 
-Shared by ``ncgrasp hold-test`` (:mod:`ncgrasp.experiments.hold_test_cli`) and
-``ncgrasp lift-test`` (:mod:`ncgrasp.experiments.lift_test_cli`); bad input is a
+Shared by ``ncgrasp hold-test`` (:mod:`ncgrasp.experiments.labs.hold_test`) and
+``ncgrasp lift-test`` (:mod:`ncgrasp.experiments.labs.lift_test`); bad input is a
 one-line :class:`~ncgrasp.experiments.errors.UsageError`.
 """
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """The execution-fidelity goals checked on a hold-test run's cell summaries.
 
-The goals (at mu = 0.5, perfect perception, free space; :mod:`ncgrasp.experiments.hold_report`
+The goals (at mu = 0.5, perfect perception, free space; :mod:`ncgrasp.experiments.labs.hold_report`
 computes the statistics per object x planner cell):
 
 - >= 95 % of grasps touch with every planned finger on its planned flange;

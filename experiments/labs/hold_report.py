@@ -27,8 +27,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ncgrasp.experiments.hold_goals import goals_markdown
-from ncgrasp.experiments.stats import roc_auc
+from ncgrasp.experiments.labs.hold_goals import goals_markdown
+from ncgrasp.experiments.campaign.stats import roc_auc
 
 __all__ = ["METRICS", "BOOTSTRAP", "spearman_ci", "cell_summary", "summary_markdown", "plot_hold"]
 

@@ -16,7 +16,7 @@ import argparse
 import time
 
 from ncgrasp.experiments.errors import UsageError, check_output_dir, make_output_dir, seed_arg
-from ncgrasp.experiments.plan_cli import check_scale
+from ncgrasp.experiments.tools.plan import check_scale
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -21,7 +21,7 @@ replays' size.  ``--record first:all`` records every trial (the worst case).
 
 Usage::
 
-    python -m ncgrasp.experiments.bench_campaign [--objects duck bottle doralogo]
+    python -m ncgrasp.experiments.bench.campaign [--objects duck bottle doralogo]
         [--trials 2] [--seed 0] [--record SPEC] [--trial-fn MODULE:FUNCTION] [--json OUT.json]
 
 (or ``ncgrasp bench-campaign ...``).
@@ -40,7 +40,7 @@ from ncgrasp.experiments.campaign.specs import DEFAULT_OBJECTS, PLANNERS
 from ncgrasp.experiments.errors import UsageError, check_output_dir, check_output_file, seed_arg
 from ncgrasp.experiments.results_md import markdown_table, write_results
 from ncgrasp.models.fileio import write_json
-from ncgrasp.experiments.table2 import run_campaign
+from ncgrasp.experiments.paper.table2 import run_campaign
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -13,7 +13,7 @@ loaded along 14 directions (:mod:`ncgrasp.station.hold`). Writes to ``--out``:
 
 - ``hold.jsonl``: one row per grasp (id, planner, group, the four metrics,
   realisation, hold per direction, physical ε);
-- ``summary.md``: per object × planner (:mod:`ncgrasp.experiments.hold_report`);
+- ``summary.md``: per object × planner (:mod:`ncgrasp.experiments.labs.hold_report`);
 - ``hold.png``: physical ε against each metric, both planners;
 - while running, ``hold.partial.jsonl`` (rows in completion order; removed at the end).
 
@@ -25,7 +25,7 @@ overrides, into ``OUT/NAME.md`` (default name ``hold-compare``).
 (:mod:`ncgrasp.experiments.results_md`), for ``ncgrasp docs-sync``.
 ``--set key=value`` overrides the scenario (the same keys as ``ncgrasp trial``);
 ``--workers W`` runs grasps in the campaign engine's process pool
-(:mod:`ncgrasp.experiments.executors`); ``--bench`` prints each grasp's wall and CPU
+(:mod:`ncgrasp.experiments.campaign.executors`); ``--bench`` prints each grasp's wall and CPU
 time for the full 14-direction protocol. Physics are deterministic: the same
 command gives the same rows (timings aside).
 """
@@ -39,11 +39,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-from ncgrasp.experiments.cells import cell_database, cell_scenario
+from ncgrasp.experiments.labs.cells import cell_database, cell_scenario
 from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_dir, make_output_dir, seed_arg
 
 #: the trial-function path the process pool runs (see :func:`run_hold_spec`)
-HOLD_FN = "ncgrasp.experiments.hold_test_cli:run_hold_spec"
+HOLD_FN = "ncgrasp.experiments.labs.hold_test:run_hold_spec"
 GROUP_ORDER = {"top": 0, "random": 1}
 #: the largest --workers (as table2's)
 MAX_WORKERS = 256
@@ -184,7 +184,7 @@ def _run_local(jobs, overrides, progress, log) -> list[dict]:
 
 def _run_pool(jobs, overrides, workers: int, seed: int, progress, log) -> list[dict]:
     from ncgrasp.experiments.campaign.specs import TrialSpec
-    from ncgrasp.experiments.pool import run_pool
+    from ncgrasp.experiments.campaign.pool import run_pool
 
     specs = {f"{j['object']}/{j['planner']}/{j['id']:04d}": j for j in jobs}
     trial_specs = [TrialSpec(k, j["object"], j["planner"], j["id"], seed, seed, tuple(overrides))
@@ -304,7 +304,7 @@ def _report(args) -> int:
 
 def _write_named(args, out: Path, summaries: dict, header) -> None:
     if args.name:
-        from ncgrasp.experiments.hold_report import summary_markdown
+        from ncgrasp.experiments.labs.hold_report import summary_markdown
         from ncgrasp.experiments.results_md import write_results
 
         write_results(out, args.name, summary_markdown(summaries, header, title=False))
@@ -337,7 +337,7 @@ def compare_markdown(runs: list[tuple[str, list[dict]]], different_grasps: bool 
     """Rows: cell x run, with the figures the fidelity goals name; then per run the
     totals over all cells. ``runs`` = [(label, hold.jsonl rows)], the same grasps each
     (``different_grasps``: as many grasps of the same cells, said above the table)."""
-    from ncgrasp.experiments.hold_report import cell_summary
+    from ncgrasp.experiments.labs.hold_report import cell_summary
 
     _check_comparable(runs, different_grasps)
     cells = list(dict.fromkeys((r["object"], r["planner"]) for r in runs[0][1]))
@@ -411,7 +411,7 @@ def run(args: argparse.Namespace) -> int:
 
 def write_outputs(out: Path, rows: list[dict], header=()) -> dict:
     """Write ``hold.jsonl``, ``summary.md`` and ``hold.png`` (atomically); return the cell summaries."""
-    from ncgrasp.experiments.hold_report import cell_summary, plot_hold, summary_markdown
+    from ncgrasp.experiments.labs.hold_report import cell_summary, plot_hold, summary_markdown
     from ncgrasp.models.fileio import write_atomic
 
     cells = {}

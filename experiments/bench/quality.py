@@ -141,7 +141,7 @@ def run(args) -> int:
     nb = args.n if args.baseline_n is None else args.baseline_n
     if not 1 <= nb <= args.n:
         raise UsageError(f"--baseline-n must be between 1 and --n ({args.n}), got {nb}")
-    from ncgrasp.experiments.quality_cli import check_workers
+    from ncgrasp.experiments.tools.quality import check_workers
 
     check_workers(args.workers)
     out_dir = check_output_dir(args.out)  # created when the results are written

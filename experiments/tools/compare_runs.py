@@ -44,7 +44,7 @@ def _log_path(arg: str) -> Path:
 
 
 def _rows_by_id(path: Path) -> dict[str, dict[str, Any]]:
-    from ncgrasp.experiments.results_log import read_rows
+    from ncgrasp.experiments.campaign.results_log import read_rows
 
     rows: dict[str, dict[str, Any]] = {}
     for row in read_rows(path):

@@ -2,7 +2,7 @@
 
 Shared by ``ncgrasp hold-test`` and ``ncgrasp lift-test``: every job is a
 :class:`~ncgrasp.experiments.campaign.specs.TrialSpec` run by a trial function
-in :class:`~ncgrasp.experiments.executors.LocalExecutor`'s worker processes
+in :class:`~ncgrasp.experiments.campaign.executors.LocalExecutor`'s worker processes
 (crash-isolated; specs travel to the workers as JSON, a job's own data in
 ``TrialSpec.payload``).  Each finished job becomes one row, in completion order.
 """
@@ -30,7 +30,7 @@ def run_pool(trial_fn: str, specs: Sequence[TrialSpec], workers: int, make_row: 
     Every finished job's row (``make_row``) is passed to ``on_row`` (e.g. a partial
     log) and counted on ``bar`` (a tqdm bar, closed by the caller); returns the rows
     in completion order."""
-    from ncgrasp.experiments.executors import LocalExecutor
+    from ncgrasp.experiments.campaign.executors import LocalExecutor
 
     by_id = {s.trial_id: s for s in specs}
     rows = []

@@ -4,8 +4,8 @@ Runs objects × planners × N trials (default: doralogo, bottle, duck × nc,
 random × 10, as in the paper), every trial seeded from the master seed and
 its id (:mod:`ncgrasp.experiments.campaign.specs`; NC and random share the seed of
 the same index — a paired comparison), on a local process pool or a Dask
-cluster (:mod:`ncgrasp.experiments.executors`), logging each finished trial durably
-to ``OUT/trials.jsonl`` (:mod:`ncgrasp.experiments.results_log`).  With ``--resume``
+cluster (:mod:`ncgrasp.experiments.campaign.executors`), logging each finished trial durably
+to ``OUT/trials.jsonl`` (:mod:`ncgrasp.experiments.campaign.results_log`).  With ``--resume``
 the trials already logged are skipped, so an interrupted campaign (even
 ``kill -9``) continues to exactly the uninterrupted result set.
 
@@ -58,7 +58,7 @@ _SHORT = {"success": "S", "success_sliding": "s", "fail_sliding": "F",
 
 
 def _make_executor(cfg: CampaignConfig):
-    from ncgrasp.experiments.executors import DaskExecutor, LocalExecutor
+    from ncgrasp.experiments.campaign.executors import DaskExecutor, LocalExecutor
 
     if cfg.executor == "local":
         return LocalExecutor(cfg.trial_fn, cfg.workers, cfg.timeout_s, log_dir=cfg.out / "logs")
@@ -90,7 +90,7 @@ def run_campaign(cfg: CampaignConfig, progress: bool = True) -> CampaignRun:
     UsageError
         For a bad configuration or an out directory holding another campaign.
     """
-    from ncgrasp.experiments.results_log import LOG_NAME
+    from ncgrasp.experiments.campaign.results_log import LOG_NAME
 
     validate_config(cfg)
     t0 = time.perf_counter()
@@ -126,7 +126,7 @@ def _execute(executor, cfg: CampaignConfig, specs: Sequence[TrialSpec], todo: Se
     ``recorder`` (``--record``) chooses and checks the replays."""
     from tqdm import tqdm
 
-    from ncgrasp.experiments.results_log import ResultsLog
+    from ncgrasp.experiments.campaign.results_log import ResultsLog
 
     cells = [f"{o}/{p}" for o in cfg.objects for p in cfg.planners]
     tally: dict[str, collections.Counter] = {c: collections.Counter() for c in cells}
