@@ -21,6 +21,7 @@ import sys
 from typing import Sequence
 
 from ncgrasp.experiments.errors import UsageError
+from ncgrasp.experiments.results_md import set_command_line
 
 #: subcommand -> (module implementing it, one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
@@ -87,7 +88,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return 2
-    from ncgrasp.experiments.results_md import set_command_line
 
     set_command_line(argv)  # named in the sidecars of the results files
     try:

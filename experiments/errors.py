@@ -18,6 +18,8 @@ import os
 import tempfile
 from pathlib import Path
 
+import ncgrasp.models.objects as mo
+
 #: seeds are integers in [0, SEED_LIMIT) (numpy's SeedSequence takes any
 #: non-negative integer; 32 bits is what the campaign's per-trial seeds use)
 SEED_LIMIT = 2 ** 32
@@ -74,8 +76,6 @@ def check_object_names(names):
 
     Imports :mod:`ncgrasp.models.objects` lazily (the CLI's start-up stays light).
     """
-    import ncgrasp.models.objects as mo
-
     known = mo.names()
     unknown = [n for n in names if n not in known]
     if unknown:

@@ -23,6 +23,7 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
+from ncgrasp.experiments.errors import make_output_dir
 from ncgrasp.models.fileio import write_atomic
 
 __all__ = ["markdown_table", "write_results", "read_sidecar", "sidecar_path", "command_line", "set_command_line",
@@ -132,8 +133,6 @@ def publish_results(out_dir: str | Path, name: str, markdown: str) -> int:
     """Write ``out_dir/<name>.md`` with its sidecar (:func:`write_results`, ``out_dir``
     created if missing), print the Markdown to stdout, return exit status 0: the end of
     a command whose output is one results table (the ``--compare`` modes)."""
-    from ncgrasp.experiments.errors import make_output_dir
-
     write_results(make_output_dir(out_dir), name, markdown)
     print(markdown, end="")
     return 0

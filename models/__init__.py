@@ -14,6 +14,7 @@ Objects are in :mod:`ncgrasp.models.objects` (``names()``, ``mesh_path(name)``, 
 from __future__ import annotations
 
 import functools
+import xml.etree.ElementTree as ElementTree
 from pathlib import Path
 
 #: Name of the Drake package (``package://ncgrasp_models/...``).
@@ -129,8 +130,6 @@ def lifter_velocity_limit() -> float:
     """m/s, the velocity limit of the lifter's prismatic ``lifter_joint``
     (``<axis><limit><velocity>`` of the lifter SDF; read with the standard library,
     the value Drake's parser gives the joint's ``velocity_upper_limits()``)."""
-    import xml.etree.ElementTree as ElementTree
-
     for joint in ElementTree.parse(lifter_sdf_path()).getroot().iter("joint"):
         if joint.get("name") == "lifter_joint":
             return float(joint.find("axis/limit/velocity").text)

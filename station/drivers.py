@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import numpy as np
+from pydrake.multibody.tree import JointActuatorIndex
 
 
 def actuator_selection(plant, model_instances) -> np.ndarray:
@@ -38,6 +39,4 @@ def actuator_selection(plant, model_instances) -> np.ndarray:
 
 
 def _actuator_index(i: int):
-    from pydrake.multibody.tree import JointActuatorIndex
-
     return JointActuatorIndex(i)

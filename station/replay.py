@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ncgrasp.models.fileio import write_atomic
+
 #: m, how high above the bin's inner floor the view is centred (grasp height)
 TARGET_HEIGHT = 0.2
 #: share of the way from the bin towards the tray where the view is centred
@@ -79,8 +81,6 @@ def write_replay(rig, path: Path) -> int:
     int
         Bytes written.
     """
-    from ncgrasp.models.fileio import write_atomic
-
     if rig.meshcat is None or rig.visualizer is None:
         raise ValueError("write_replay needs a rig built with a Meshcat")
     rig.visualizer.StopRecording()

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal, Optional, Sequence
 
+from ncgrasp.models.dora_hand import pad_dynamic_friction
 import ncgrasp.models.objects
 from ncgrasp.station.checks import check_nonneg, check_positive
 from ncgrasp.station.perception.config import Perception  # the scenario's perception section (typed there)
@@ -419,8 +420,6 @@ def _check_friction_reachable(friction: Range) -> None:
 @functools.lru_cache(maxsize=1)
 def _pad_friction() -> float:
     """The shipped hand's pad friction (read once per process)."""
-    from ncgrasp.models.dora_hand import pad_dynamic_friction
-
     return pad_dynamic_friction()
 
 

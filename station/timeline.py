@@ -15,6 +15,8 @@ from typing import Optional, Sequence
 
 import numpy as np
 from pydrake.common.value import AbstractValue
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 
@@ -208,7 +210,6 @@ class SettleDamper(LeafSystem):
 
     def __init__(self, body_index, mass: float, inertia: float):
         super().__init__()
-        from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 
         self._body = body_index
         self._m = float(mass)
@@ -219,9 +220,6 @@ class SettleDamper(LeafSystem):
             "spatial_forces", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]), self._calc)
 
     def _calc(self, context, output):
-        from pydrake.multibody.math import SpatialForce
-        from pydrake.multibody.plant import ExternallyAppliedSpatialForce
-
         c = float(self.get_input_port(1).Eval(context)[0])
         f = ExternallyAppliedSpatialForce()
         f.body_index = self._body

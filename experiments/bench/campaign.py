@@ -35,12 +35,14 @@ import tempfile
 from pathlib import Path
 
 from ncgrasp.experiments.campaign.config import DEFAULT_TRIAL_FN, CampaignConfig
+from ncgrasp.experiments.campaign.record import parse_record_spec
 from ncgrasp.experiments.campaign.rows import row_key
 from ncgrasp.experiments.campaign.specs import DEFAULT_OBJECTS, PLANNERS
+from ncgrasp.experiments.campaign.station_adapter import prepare_campaign
 from ncgrasp.experiments.errors import UsageError, check_output_dir, check_output_file, seed_arg
+from ncgrasp.experiments.paper.table2 import run_campaign
 from ncgrasp.experiments.results_md import markdown_table, write_results
 from ncgrasp.models.fileio import write_json
-from ncgrasp.experiments.paper.table2 import run_campaign
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -71,7 +73,6 @@ def _replay_stats(out: Path, rows) -> dict:
 def _record_spec(text: str | None):
     if text is None:
         return None
-    from ncgrasp.experiments.campaign.record import parse_record_spec
 
     try:
         return parse_record_spec(text)
@@ -119,7 +120,6 @@ def _run_campaigns(args: argparse.Namespace, record) -> list[dict]:
     keys = None
     with tempfile.TemporaryDirectory(prefix="bench-campaign-") as tmp:
         if args.trial_fn == DEFAULT_TRIAL_FN:  # build grasp databases before timing
-            from ncgrasp.experiments.campaign.station_adapter import prepare_campaign
             try:
                 prepare_campaign(tuple(args.objects), tuple(args.planners), ())
             except RuntimeError as exc:

@@ -24,10 +24,17 @@ import os
 import time
 
 import numpy as np
+import trimesh
 
-import ncgrasp.models.objects
 from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_dir, seed_arg
 from ncgrasp.experiments.results_md import markdown_table, write_results
+import ncgrasp.models.objects
+from ncgrasp.planning.grasp.database_cache import resolve_object
+from ncgrasp.planning.grasp.mesh_geometry import closest_points
+from ncgrasp.planning.grasp.sampler import contact_directions
+from ncgrasp.planning.metric.curvature import DEFAULT_H, mesh_kappa, mesh_kappa_batch
+from ncgrasp.planning.metric.mesh_section import section_kappa
+from ncgrasp.planning.metric.section_batch import section_kappa_one
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -39,15 +46,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import trimesh
-
-    from ncgrasp.planning.metric.curvature import DEFAULT_H, mesh_kappa, mesh_kappa_batch
-    from ncgrasp.planning.grasp.database_cache import resolve_object
-    from ncgrasp.planning.grasp.mesh_geometry import closest_points
-    from ncgrasp.planning.metric.mesh_section import section_kappa
-    from ncgrasp.planning.metric.section_batch import section_kappa_one
-    from ncgrasp.planning.grasp.sampler import contact_directions
-
     if args.points < 1:
         raise UsageError("--points must be >= 1")
     check_object_names(args.objects)

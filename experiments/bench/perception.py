@@ -26,11 +26,19 @@ ncgrasp bench-perception --seeds 0-9 --backends small_gicp open3d --out results/
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import statistics
 
+import numpy as np
+from tqdm import tqdm
+
 from ncgrasp.experiments.errors import UsageError, check_object_names, make_output_dir
 from ncgrasp.experiments.results_md import markdown_table, write_results
+from ncgrasp.models.fileio import write_atomic
+from ncgrasp.models.objects import names
+from ncgrasp.station.scenario import ScenarioError, load_scenario, scenario_with
+from ncgrasp.station.trial import settle_for_perception
 
 #: the goal of issue 13, reported next to the table
 WITHIN_MM = 5.0
@@ -94,9 +102,6 @@ def summarize(rows: list[dict]) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ncgrasp.models.fileio import write_atomic
-    from ncgrasp.models.objects import names
-
     objects = check_object_names(args.objects or names())
     seeds = parse_seeds(args.seeds)
     out = make_output_dir(args.out)
@@ -112,12 +117,6 @@ def run(args: argparse.Namespace) -> int:
 def _estimate_all(args: argparse.Namespace, objects: list[str], seeds: list[int]) -> tuple[list[dict], object]:
     """One row per object, seed and backend (the same capture for every backend), and the
     scenario of the last object (the page's head names its camera and noise)."""
-    import numpy as np
-    from tqdm import tqdm
-
-    from ncgrasp.station.scenario import ScenarioError, load_scenario, scenario_with
-    from ncgrasp.station.trial import settle_for_perception
-
     rows = []
     for name in objects:
         try:
@@ -148,8 +147,6 @@ def _row(name: str, seed: int, backend: str, seen) -> dict:
 
 
 def _head(args: argparse.Namespace, seeds: list[int], scenario) -> str:
-    import dataclasses
-
     return (f"Seeds {seeds[0]}-{seeds[-1]} ({len(seeds)}) per object, overrides {args.overrides}; camera "
             f"{dataclasses.asdict(scenario.perception.camera)}, noise {dataclasses.asdict(scenario.perception.noise)}. "
             "Errors modulo symmetry over the trusted estimates; *within* = share of ALL seeds estimated within "

@@ -20,9 +20,11 @@ import os
 
 import numpy as np
 
-import ncgrasp.models.objects
 from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_dir, seed_arg
 from ncgrasp.experiments.results_md import markdown_table, write_results
+import ncgrasp.models.objects
+from ncgrasp.planning.grasp.database_cache import make_planner, resolve_object
+from ncgrasp.planning.grasp.nc_planner import NCParams
 
 #: the planner variants timed, in their interleaving order: (label, planner name, NCParams kwargs)
 VARIANTS = (("NC best", "nc", {"selection": "best"}), ("NC first", "nc", {"selection": "first"}),
@@ -92,9 +94,6 @@ def run(args: argparse.Namespace) -> int:
 def _time_planners(args: argparse.Namespace, name: str) -> tuple[dict, bool]:
     """label -> median of each time over the repeats (variants interleaved), and whether
     the fast and the reference NC evaluation stored identical grasps (``--reference``)."""
-    from ncgrasp.planning.grasp.database_cache import make_planner, resolve_object
-    from ncgrasp.planning.grasp.nc_planner import NCParams
-
     obj = resolve_object(name)
     variants = [(label, make_planner(p, obj, nc=None if kw is None else NCParams(**kw))) for label, p, kw in VARIANTS]
     if args.reference:

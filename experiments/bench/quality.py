@@ -21,6 +21,7 @@ lets a large N exercise ``--workers`` without hours of baseline.
 """
 from __future__ import annotations
 
+import argparse
 import json
 import subprocess
 import sys
@@ -29,9 +30,12 @@ import time
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial import ConvexHull, QhullError
 
 from ncgrasp.experiments.errors import UsageError, check_output_dir, seed_arg
 from ncgrasp.experiments.results_md import markdown_table, write_results
+from ncgrasp.experiments.tools.quality import check_workers
+from ncgrasp.planning.metric import friction
 
 REL_TOL = 1e-9
 N_CONTACTS = 3
@@ -62,8 +66,6 @@ def random_grasps(n: int, seed: int) -> list[dict]:
 
 def _hull_eps(points: np.ndarray, scale: float):
     """(status, epsilon, volume) of one hull, the straightforward way."""
-    from scipy.spatial import ConvexHull, QhullError
-
     try:
         hull = ConvexHull(points)
     except QhullError:
@@ -76,8 +78,6 @@ def _hull_eps(points: np.ndarray, scale: float):
 
 def baseline_one(grasp: dict, mu: float, k: float) -> dict:
     """All metrics of one grasp with plain ConvexHull calls (no pruning, no early exit)."""
-    from ncgrasp.planning.metric import friction
-
     com = np.asarray(grasp["com"], dtype=float)
     res = {}
     for name, expanded in (("standard", False), ("expanded", True)):
@@ -141,7 +141,6 @@ def run(args) -> int:
     nb = args.n if args.baseline_n is None else args.baseline_n
     if not 1 <= nb <= args.n:
         raise UsageError(f"--baseline-n must be between 1 and --n ({args.n}), got {nb}")
-    from ncgrasp.experiments.tools.quality import check_workers
 
     check_workers(args.workers)
     out_dir = check_output_dir(args.out)  # created when the results are written
@@ -192,8 +191,6 @@ def run(args) -> int:
 
 
 def main(argv=None) -> int:
-    import argparse
-
     parser = argparse.ArgumentParser(prog="bench_quality", description=__doc__.splitlines()[0])
     add_arguments(parser)
     try:

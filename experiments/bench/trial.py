@@ -20,6 +20,9 @@ import time
 
 from ncgrasp.experiments.errors import UsageError, check_output_dir, seed_list
 from ncgrasp.experiments.results_md import markdown_table, write_results
+from ncgrasp.station.scenario import ScenarioError, load_scenario
+from ncgrasp.station.trial import run_trial
+from ncgrasp.station.trial.rig import get_rig
 
 #: name -> scenario overrides (the first is the reference)
 CONFIGS = {
@@ -74,8 +77,6 @@ def run(args: argparse.Namespace) -> int:
 
 def _scenarios(args: argparse.Namespace, names: list[str]) -> dict:
     """name -> scenario: every configuration is validated before the first trial runs."""
-    from ncgrasp.station.scenario import ScenarioError, load_scenario
-
     base = [f"object_name={args.object}", f"planner={args.planner}", *args.overrides]
     scenarios = {}
     for name in names:
@@ -89,9 +90,6 @@ def _scenarios(args: argparse.Namespace, names: list[str]) -> dict:
 def _measure(names: list[str], scenarios: dict, seeds: list[int]) -> list[tuple]:
     """Per configuration name: (name, build s, mean and max wall s per trial, mean simulated s, RTF of the
     simulator and of the whole trial, outcomes, outcomes equal to the first configuration's, results)."""
-    from ncgrasp.station.trial import run_trial
-    from ncgrasp.station.trial.rig import get_rig
-
     rows = []
     reference = None
     for name in names:

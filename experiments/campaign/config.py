@@ -11,8 +11,11 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from ncgrasp.experiments.campaign.html_report import check_hold_dir
+from ncgrasp.experiments.campaign.record import trial_fn_can_record
 from ncgrasp.experiments.campaign.specs import DEFAULT_OBJECTS, KNOWN_PLANNERS, PLANNERS, TrialSpec, make_specs
 from ncgrasp.experiments.errors import UsageError, check_output_dir, check_seed
+from ncgrasp.models.objects import names
 
 #: The trial function of a real campaign (see ncgrasp.experiments.campaign.rows).
 DEFAULT_TRIAL_FN = "ncgrasp.experiments.campaign.station_adapter:run_station_trial"
@@ -20,8 +23,6 @@ DEFAULT_TRIAL_FN = "ncgrasp.experiments.campaign.station_adapter:run_station_tri
 
 def known_objects() -> tuple[str, ...]:
     """The shipped objects (:func:`ncgrasp.models.objects.names`)."""
-    from ncgrasp.models.objects import names
-
     return tuple(names())
 
 
@@ -135,16 +136,12 @@ def validate_config(cfg: CampaignConfig) -> None:
 
 def _validate_record_and_hold(cfg: CampaignConfig) -> None:
     if cfg.record is not None:
-        from ncgrasp.experiments.campaign.record import trial_fn_can_record
-
         if cfg.report_only:
             raise UsageError("--record and --report-only exclude each other (--report-only runs nothing)")
         reason = trial_fn_can_record(cfg.trial_fn)
         if reason:
             raise UsageError(f"--record: {reason}")
     if cfg.hold_dir is not None:
-        from ncgrasp.experiments.campaign.html_report import check_hold_dir
-
         check_hold_dir(cfg.hold_dir)
 
 

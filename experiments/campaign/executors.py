@@ -371,7 +371,7 @@ class DaskExecutor:
 
     def __init__(self, trial_fn: str, scheduler: Any, timeout_s: float | None = DEFAULT_TIMEOUT_S,
                  connect_timeout_s: float = 10.0):
-        from distributed import Client
+        from distributed import Client  # optional dependency (the cluster extra): only --executor dask
 
         self.trial_fn = trial_fn
         self.timeout_s = timeout_s
@@ -393,7 +393,7 @@ class DaskExecutor:
         Dask workers: the path must be on a filesystem they share with this
         process).
         """
-        from distributed import as_completed
+        from distributed import as_completed  # optional dependency (the cluster extra): only --executor dask
 
         specs = list(specs)
         futures = {}

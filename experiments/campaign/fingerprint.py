@@ -32,8 +32,11 @@ import importlib
 import inspect
 import json
 import subprocess
+from importlib import metadata
 from pathlib import Path
 from typing import Any, Mapping, Sequence
+
+from ncgrasp.station.scenario import load_scenario
 
 #: bumped when the fingerprint's layout changes
 FINGERPRINT_VERSION = 1
@@ -73,8 +76,6 @@ def scenario_part(overrides: Sequence[str]) -> dict[str, Any]:
     ncgrasp.station.scenario.ScenarioError
         For an unknown key, a wrong type or a value outside its range.
     """
-    from ncgrasp.station.scenario import load_scenario
-
     tree = load_scenario(None, list(overrides)).to_dict()
     for key in PER_TRIAL_KEYS:
         tree.pop(key, None)
@@ -115,8 +116,6 @@ def code_part() -> dict[str, Any]:
     folders plus the content of their untracked source files (``.py``,
     ``.yaml``, model files; ``None`` when clean).
     """
-    from importlib import metadata
-
     try:
         version = metadata.version("ncgrasp")
     except metadata.PackageNotFoundError:

@@ -23,11 +23,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+from ncgrasp.experiments.campaign.metric_outcome import METRIC_LABELS
 from ncgrasp.experiments.campaign.record import replay_links
 from ncgrasp.experiments.campaign.report import LOADED_FINGER_N, ROW_LABELS, cell_key, closing_finger_forces, loss_phase
+from ncgrasp.experiments.campaign.report_plots import outcome_bars_svg, roc_svg, slip_svg
 from ncgrasp.experiments.campaign.rows import METRIC_KEYS
-from ncgrasp.experiments.errors import UsageError
 from ncgrasp.experiments.campaign.stats import wilson
+from ncgrasp.experiments.errors import UsageError
 from ncgrasp.models.fileio import write_atomic
 
 HOLD_SUMMARY = "summary.md"
@@ -330,8 +332,6 @@ def _grip_html(summary: Mapping[str, Any]) -> str:
 
 
 def _auc_html(summary: Mapping[str, Any]) -> str:
-    from ncgrasp.experiments.campaign.metric_outcome import METRIC_LABELS
-
     mvo = summary.get("metric_vs_outcome") or {}
     groups = list(mvo)
     if not groups:
@@ -448,8 +448,6 @@ def _fig(svg: str | None, empty: str) -> str:
 def render_report(summary: Mapping[str, Any], rows: Sequence[Mapping[str, Any]], links: Mapping[str, str],
                   hold: HoldSection | None = None) -> str:
     """The page as a string (see the module docstring)."""
-    from ncgrasp.experiments.campaign.report_plots import outcome_bars_svg, roc_svg, slip_svg
-
     c = summary["campaign"]
     n_all = (c.get("n_trials") or 0) * len(summary["objects"]) * len(summary["planners"])
     partial = "" if c.get("complete", True) else (

@@ -10,8 +10,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from ncgrasp.experiments.campaign import fingerprint as fpm
 from ncgrasp.experiments.campaign.config import DEFAULT_TRIAL_FN, CampaignConfig, campaign_specs, grasp_db_path
+from ncgrasp.experiments.campaign.fingerprint import database_part, scenario_part
+from ncgrasp.experiments.campaign.rows import resolve_trial_function
 from ncgrasp.experiments.errors import UsageError
+from ncgrasp.planning.grasp.database import DatabaseError, GraspDatabase
+from ncgrasp.station.scenario import ScenarioError, load_scenario
 
 
 @dataclass(frozen=True)
@@ -40,8 +45,6 @@ def prepare_inputs(cfg: CampaignConfig, with_databases: bool = True,
     UsageError
         One line naming the trial function, the scenario key or the database.
     """
-    from ncgrasp.experiments.campaign import fingerprint as fpm
-
     fn = _resolve_trial_fn(cfg.trial_fn)
     scenario, grasp_db = _resolved_scenario(cfg)
     databases = _database_parts(cfg, grasp_db) if with_databases else {}
@@ -52,8 +55,6 @@ def prepare_inputs(cfg: CampaignConfig, with_databases: bool = True,
 
 
 def _resolve_trial_fn(path: str):
-    from ncgrasp.experiments.campaign.rows import resolve_trial_function
-
     try:
         return resolve_trial_function(path)
     except Exception as exc:  # noqa: BLE001 - any failure to import it is the user's input
@@ -64,9 +65,6 @@ def _resolve_trial_fn(path: str):
 def _resolved_scenario(cfg: CampaignConfig) -> tuple[dict, str | None]:
     """The scenario with the overrides (checked for every cell with the station
     trial function) and its ``grasp_db`` (a ``--set grasp_db=FILE``, or None)."""
-    from ncgrasp.experiments.campaign.fingerprint import scenario_part
-    from ncgrasp.station.scenario import ScenarioError, load_scenario
-
     try:
         tree = scenario_part(cfg.overrides)
         grasp_db = load_scenario(None, list(cfg.overrides)).grasp_db
@@ -81,8 +79,6 @@ def _resolved_scenario(cfg: CampaignConfig) -> tuple[dict, str | None]:
 
 def _database_parts(cfg: CampaignConfig, grasp_db: str | None) -> dict:
     """``"object/planner"`` -> identity of its grasp database (loaded, so validated)."""
-    from ncgrasp.experiments.campaign.fingerprint import database_part
-
     if cfg.grasp_db_dir is not None:
         return {f"{obj}/{pl}": database_part(_load_pinned(grasp_db_path(cfg.grasp_db_dir, obj, pl), obj, pl,
                                                           "--grasp-db-dir"))
@@ -92,6 +88,7 @@ def _database_parts(cfg: CampaignConfig, grasp_db: str | None) -> dict:
                 for obj in cfg.objects for pl in cfg.planners}
     if cfg.trial_fn != DEFAULT_TRIAL_FN:
         return {}  # a custom trial function finds its own data
+    # the default trial function's adapter imports Drake: the engine runs any trial function without it
     from ncgrasp.experiments.campaign.station_adapter import prepare_campaign
 
     try:
@@ -102,8 +99,6 @@ def _database_parts(cfg: CampaignConfig, grasp_db: str | None) -> dict:
 
 
 def _load_pinned(path: Path, obj: str, planner: str, what: str):
-    from ncgrasp.planning.grasp.database import DatabaseError, GraspDatabase
-
     try:
         db = GraspDatabase.load(path)
     except DatabaseError as exc:

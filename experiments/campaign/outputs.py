@@ -6,6 +6,7 @@ a log as it is (never modified), for example while that campaign still runs.
 """
 from __future__ import annotations
 
+import json
 import sys
 import time
 from dataclasses import dataclass
@@ -13,10 +14,18 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from ncgrasp.experiments.campaign.config import CampaignConfig
+from ncgrasp.experiments.campaign.html_report import write_report_html
 from ncgrasp.experiments.campaign.inputs import prepare_inputs
+from ncgrasp.experiments.campaign.metric_outcome import metric_vs_outcome, metric_vs_outcome_markdown
+from ncgrasp.experiments.campaign.plot import plot_table2
+from ncgrasp.experiments.campaign.report import summarize, table2_csv, table2_markdown
+from ncgrasp.experiments.campaign.results_log import scan
 from ncgrasp.experiments.campaign.resume import check_fingerprints, line_list
+from ncgrasp.experiments.campaign.rows import check_row
 from ncgrasp.experiments.campaign.specs import TrialSpec
 from ncgrasp.experiments.errors import UsageError
+from ncgrasp.experiments.results_md import write_results
+from ncgrasp.models.fileio import write_atomic, write_json
 
 
 @dataclass
@@ -41,9 +50,6 @@ def report_only(cfg: CampaignConfig, specs: Sequence[TrialSpec], log_path: Path,
     seed are this command's (databases and code are not compared: the
     campaign may still be running, under another checkout).
     """
-    from ncgrasp.experiments.campaign.rows import check_row
-    from ncgrasp.experiments.campaign.results_log import scan
-
     if not log_path.exists():
         raise UsageError(f"--report-only: no {log_path}")
     log = scan(log_path, check=check_row)
@@ -75,8 +81,6 @@ def _record_text(cfg: CampaignConfig) -> str | None:
     if cfg.record is not None:
         return cfg.record.text()
     if cfg.report_only:
-        import json
-
         try:
             return json.loads((cfg.out / "summary.json").read_text())["campaign"].get("record")
         except (OSError, ValueError, KeyError, TypeError, AttributeError):
@@ -91,12 +95,6 @@ def write_outputs(cfg: CampaignConfig, rows: list[dict[str, Any]], fingerprint: 
     ``fingerprint`` (the campaign's digest) and ``unreadable_lines`` (log
     lines not counted, ``--report-only``) go into ``summary["campaign"]``.
     """
-    from ncgrasp.experiments.campaign.metric_outcome import metric_vs_outcome, metric_vs_outcome_markdown
-    from ncgrasp.experiments.campaign.plot import plot_table2
-    from ncgrasp.experiments.campaign.report import summarize, table2_csv, table2_markdown
-    from ncgrasp.experiments.results_md import write_results
-    from ncgrasp.models.fileio import write_atomic, write_json
-
     campaign = {"grasp_db_dir": None if cfg.grasp_db_dir is None else str(cfg.grasp_db_dir),
                 "n_trials": cfg.n_trials, "master_seed": cfg.master_seed, "trial_fn": cfg.trial_fn,
                 "overrides": list(cfg.overrides), "n_rows": len(rows),
@@ -115,7 +113,6 @@ def write_outputs(cfg: CampaignConfig, rows: list[dict[str, Any]], fingerprint: 
     write_json(paths["summary.json"], summary)
     write_results(out, "metric_vs_outcome", metric_vs_outcome_markdown(mvo, len(rows)))
     plot_table2(summary, paths["table2.png"])
-    from ncgrasp.experiments.campaign.html_report import write_report_html
 
     paths["report.html"] = write_report_html(out, summary, rows, hold_dir=cfg.hold_dir)
     if cfg.record is not None:

@@ -7,6 +7,7 @@ from typing import Any, Mapping
 
 from ncgrasp.experiments.campaign.report import ROW_LABELS, cell_key
 from ncgrasp.experiments.campaign.rows import OUTCOMES
+from ncgrasp.models.fileio import replace_atomic
 
 COLORS = {"success": "#2e7d32", "success_sliding": "#9ccc65", "fail_sliding": "#ef6c00",
           "fail_motion_planning": "#c62828", "fail_perception": "#7b1fa2", "error": "#616161"}
@@ -14,12 +15,10 @@ COLORS = {"success": "#2e7d32", "success_sliding": "#9ccc65", "fail_sliding": "#
 
 def plot_table2(summary: Mapping[str, Any], path: Path) -> None:
     """Write the figure to *path* (PNG, written atomically)."""
-    import matplotlib
+    import matplotlib  # slow to import: only the figure needs it
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from ncgrasp.models.fileio import replace_atomic
 
     objs, pls = summary["objects"], summary["planners"]
     keys = [cell_key(o, p) for o in objs for p in pls]

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from typing import Any, Callable, Optional, Sequence
 
+from ncgrasp.experiments.campaign.executors import LocalExecutor
 from ncgrasp.experiments.campaign.specs import TrialSpec
 
 #: ``make_row(spec, result, error)``: the row of one finished job, from the trial
@@ -30,8 +31,6 @@ def run_pool(trial_fn: str, specs: Sequence[TrialSpec], workers: int, make_row: 
     Every finished job's row (``make_row``) is passed to ``on_row`` (e.g. a partial
     log) and counted on ``bar`` (a tqdm bar, closed by the caller); returns the rows
     in completion order."""
-    from ncgrasp.experiments.campaign.executors import LocalExecutor
-
     by_id = {s.trial_id: s for s in specs}
     rows = []
     for out in LocalExecutor(trial_fn, workers).run(specs):

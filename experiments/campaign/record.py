@@ -39,6 +39,7 @@ recorded and unrecorded campaigns row by row).
 """
 from __future__ import annotations
 
+import inspect
 import os
 import shutil
 import sys
@@ -46,7 +47,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
-from ncgrasp.experiments.campaign.rows import OUTCOMES, row_key
+from ncgrasp.experiments.campaign.rows import OUTCOMES, resolve_trial_function, row_key
 from ncgrasp.experiments.campaign.specs import TrialSpec
 
 #: Outcomes a selector may name: the engine's taxonomy plus ``fail_perception``
@@ -121,10 +122,6 @@ def parse_record_spec(text: str) -> RecordSpec:
 def trial_fn_can_record(path: str) -> str | None:
     """None if the trial function ``"module:function"`` takes ``record=``;
     otherwise the reason (one line)."""
-    import inspect
-
-    from ncgrasp.experiments.campaign.rows import resolve_trial_function
-
     try:
         fn = resolve_trial_function(path)
         params = inspect.signature(fn).parameters

@@ -34,7 +34,7 @@ ROC_METRICS = ("standard_fc", "nc_fc", "standard_vgws", "nc_vgws")
 
 
 def _pyplot():
-    import matplotlib
+    import matplotlib  # slow to import: only the figure needs it
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -44,7 +44,7 @@ def _pyplot():
 
 def _svg(fig, salt: str) -> str:
     """The figure as one ``<svg>`` element (no XML prolog / doctype)."""
-    import matplotlib
+    import matplotlib  # slow to import: only the figure needs it
 
     plt = _pyplot()
     buf = io.StringIO()

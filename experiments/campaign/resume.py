@@ -7,15 +7,20 @@ unreadable log is repaired first, and rows of engine or configuration errors
 """
 from __future__ import annotations
 
+import json
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
 
 from ncgrasp.experiments.campaign.config import CampaignConfig
+from ncgrasp.experiments.campaign.fingerprint import FINGERPRINT_FILE, describe_differences
 from ncgrasp.experiments.campaign.inputs import CampaignInputs
+from ncgrasp.experiments.campaign.results_log import read_rows, remove_rows, repair
+from ncgrasp.experiments.campaign.rows import check_row, rerun_on_resume
 from ncgrasp.experiments.campaign.specs import TrialSpec
 from ncgrasp.experiments.errors import UsageError
+from ncgrasp.models.fileio import write_atomic
 
 
 @dataclass
@@ -36,9 +41,6 @@ def load_previous(cfg: CampaignConfig, specs: Sequence[TrialSpec], log_path: Pat
         A log without ``--resume``, or one of another fingerprint (the message
         names what differs).
     """
-    from ncgrasp.experiments.campaign.rows import check_row, rerun_on_resume
-    from ncgrasp.experiments.campaign.results_log import read_rows, remove_rows, repair
-
     if not log_path.exists() or log_path.stat().st_size == 0:
         return PreviousRows({}, [])
     if not cfg.resume:
@@ -74,8 +76,6 @@ def line_list(lines: Sequence[int], limit: int = 8) -> str:
 def check_fingerprints(rows: Sequence[dict], log_path: Path, inputs: CampaignInputs,
                         parts: Sequence[str] | None = None) -> None:
     """Every row must carry this campaign's fingerprint (``parts``: compare only these)."""
-    from ncgrasp.experiments.campaign.fingerprint import describe_differences
-
     seen = {}
     for r in rows:
         seen.setdefault(r.get("fingerprint"), r["trial_id"])
@@ -108,10 +108,6 @@ def check_fingerprints(rows: Sequence[dict], log_path: Path, inputs: CampaignInp
 
 def _stored_fingerprint(log_path: Path) -> tuple[str, dict] | None:
     """(digest, fingerprint) from ``campaign.json`` beside the log, or None."""
-    import json
-
-    from ncgrasp.experiments.campaign.fingerprint import FINGERPRINT_FILE
-
     p = log_path.with_name(FINGERPRINT_FILE)
     try:
         d = json.loads(p.read_text(encoding="utf-8"))
@@ -121,10 +117,5 @@ def _stored_fingerprint(log_path: Path) -> tuple[str, dict] | None:
 
 
 def write_fingerprint(out: Path, inputs: CampaignInputs) -> None:
-    import json
-
-    from ncgrasp.experiments.campaign.fingerprint import FINGERPRINT_FILE
-    from ncgrasp.models.fileio import write_atomic
-
     write_atomic(out / FINGERPRINT_FILE, json.dumps({"digest": inputs.digest, "fingerprint": inputs.fingerprint},
                                                     indent=1, sort_keys=True) + "\n", durable=True)

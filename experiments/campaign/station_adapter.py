@@ -20,11 +20,19 @@ server on a free localhost port), and writes the replay to ``PATH``
 """
 from __future__ import annotations
 
+import sys
 import time
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+from pydrake.geometry import Meshcat, MeshcatParams
+
 from ncgrasp.experiments.campaign.specs import TrialSpec
+from ncgrasp.station.replay import write_replay
+from ncgrasp.station.scenario import load_scenario
+from ncgrasp.station.trial import run_trial
+from ncgrasp.station.trial.database_loading import load_database
+from ncgrasp.station.trial.rig import TrialRig, rig_key as _rig_key
 
 _SCENARIOS: dict[tuple[str, str, tuple[str, ...]], Any] = {}
 _RECORDING_RIGS: dict[str, Any] = {}
@@ -32,8 +40,6 @@ _RECORDING_RIGS: dict[str, Any] = {}
 
 def scenario_for(object_name: str, planner: str, overrides: Sequence[str] = ()):
     """The (cached) :class:`ncgrasp.station.scenario.Scenario` of one cell."""
-    from ncgrasp.station.scenario import load_scenario
-
     key = (object_name, planner, tuple(overrides))
     if key not in _SCENARIOS:
         _SCENARIOS[key] = load_scenario(None, [f"object_name={object_name}", f"planner={planner}",
@@ -44,8 +50,6 @@ def scenario_for(object_name: str, planner: str, overrides: Sequence[str] = ()):
 def run_station_trial(spec: TrialSpec, record: str | None = None) -> dict[str, Any]:
     """Trial function (see :mod:`ncgrasp.experiments.campaign.rows`) running the station;
     with *record*, also writes the trial's Meshcat replay to that path."""
-    from ncgrasp.station.trial import run_trial
-
     scenario = scenario_for(spec.object_name, spec.planner, spec.overrides)
     if record is None:
         result = run_trial(scenario, spec.seed)
@@ -64,10 +68,6 @@ def run_station_trial(spec: TrialSpec, record: str | None = None) -> dict[str, A
 
 def recording_rig(scenario):
     """The worker's (cached) rig with a Meshcat visualizer for this scenario."""
-    from pydrake.geometry import Meshcat, MeshcatParams
-
-    from ncgrasp.station.trial.rig import TrialRig, rig_key as _rig_key
-
     key = _rig_key(scenario)
     rig = _RECORDING_RIGS.get(key)
     if rig is None:
@@ -83,10 +83,6 @@ def _write_replay(rig, path: Path) -> float | None:
     touch the trial's result: a replay never changes a row; the campaign
     reports the chosen trials left without one.
     """
-    import sys
-
-    from ncgrasp.station.replay import write_replay
-
     t0 = time.perf_counter()
     try:
         write_replay(rig, path)
@@ -131,8 +127,6 @@ def prepare_campaign(objects: Sequence[str], planners: Sequence[str],
         One line naming the cell, if a database cannot be loaded or built
         (the campaign refuses to start rather than log a cell of errors).
     """
-    from ncgrasp.station.trial.database_loading import load_database
-
     out = {}
     for obj in objects:
         for planner in planners:

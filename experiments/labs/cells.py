@@ -7,12 +7,13 @@ one-line :class:`~ncgrasp.experiments.errors.UsageError`.
 from __future__ import annotations
 
 from ncgrasp.experiments.errors import UsageError
+from ncgrasp.planning.grasp.database import DatabaseError
+from ncgrasp.station.scenario import ScenarioError, load_scenario
+from ncgrasp.station.trial.database_loading import load_database
 
 
 def cell_scenario(object_name: str, planner: str, overrides):
     """The default scenario for ``object_name`` × ``planner`` with the ``key=value`` overrides."""
-    from ncgrasp.station.scenario import ScenarioError, load_scenario
-
     try:
         return load_scenario(None, [f"object_name={object_name}", f"planner={planner}", *overrides])
     except ScenarioError as exc:
@@ -21,9 +22,6 @@ def cell_scenario(object_name: str, planner: str, overrides):
 
 def cell_database(scenario):
     """The grasp database of the scenario's cell (the user cache, or its ``grasp_db``)."""
-    from ncgrasp.planning.grasp.database import DatabaseError
-    from ncgrasp.station.trial.database_loading import load_database
-
     try:
         return load_database(scenario)
     except (DatabaseError, OSError, ValueError) as exc:

@@ -21,14 +21,17 @@ simulations are counted apart):
 """
 from __future__ import annotations
 
+import io
 import math
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
+from scipy.stats import rankdata
 
-from ncgrasp.experiments.labs.hold_goals import goals_markdown
 from ncgrasp.experiments.campaign.stats import roc_auc
+from ncgrasp.experiments.labs.hold_goals import goals_markdown
+from ncgrasp.models.fileio import write_atomic
 
 __all__ = ["METRICS", "BOOTSTRAP", "spearman_ci", "cell_summary", "summary_markdown", "plot_hold"]
 
@@ -42,8 +45,6 @@ BOOTSTRAP, BOOTSTRAP_SEED = 2000, 0
 def _spearman_rows(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     """Spearman ρ of each row pair of (B, n) arrays (average ranks for ties); nan where a
     row is constant."""
-    from scipy.stats import rankdata
-
     rx = rankdata(x, axis=-1)
     ry = rankdata(y, axis=-1)
     rx = rx - rx.mean(axis=-1, keepdims=True)
@@ -252,14 +253,10 @@ def summary_markdown(cells: Mapping[tuple, Mapping], header: Sequence[str] = (),
 def plot_hold(rows: Sequence[Mapping[str, Any]], path: Path) -> None:
     """``hold.png``: physical ε against each of the four metrics, one colour per planner
     (markers per object), written atomically."""
-    import io
-
-    import matplotlib
+    import matplotlib  # slow to import: only the figure needs it
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from ncgrasp.models.fileio import write_atomic
 
     ok = [r for r in rows if r.get("status") == "ok"]
     colors = {"nc": "#1565c0", "random": "#ef6c00"}

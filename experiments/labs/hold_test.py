@@ -39,8 +39,18 @@ import time
 from pathlib import Path
 from typing import Any
 
-from ncgrasp.experiments.labs.cells import cell_database, cell_scenario
+import numpy as np
+from tqdm import tqdm
+
+from ncgrasp.experiments.campaign.pool import run_pool
+from ncgrasp.experiments.campaign.specs import TrialSpec
 from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_dir, make_output_dir, seed_arg
+from ncgrasp.experiments.labs.cells import cell_database, cell_scenario
+from ncgrasp.experiments.labs.hold_report import cell_summary, plot_hold, summary_markdown
+from ncgrasp.experiments.results_md import NAME_RE, command_line, publish_results, write_results
+from ncgrasp.models.fileio import write_atomic
+from ncgrasp.station.hold.protocol import measure_grasp
+from ncgrasp.station.hold.setup import get_lab, lab_physics, select_grasps
 
 #: the trial-function path the process pool runs (see :func:`run_hold_spec`)
 HOLD_FN = "ncgrasp.experiments.labs.hold_test:run_hold_spec"
@@ -102,8 +112,6 @@ def _validate(args) -> None:
     if len(set(args.object)) != len(args.object) or len(set(args.planner)) != len(args.planner):
         raise UsageError("duplicate --object or --planner value")
     if args.name is not None:
-        from ncgrasp.experiments.results_md import NAME_RE
-
         if not NAME_RE.match(args.name) or args.name == "summary":
             raise UsageError(f"--name {args.name!r}: use lower-case letters, digits, - and _ (not 'summary')")
 
@@ -112,8 +120,6 @@ def plan_jobs(args) -> list[dict[str, Any]]:
     """One job per grasp: ``{object, planner, group, rank, id}``, cells in argument order.
 
     Raises UsageError for a bad override or an empty database."""
-    from ncgrasp.station.hold.setup import select_grasps
-
     jobs = []
     for obj in args.object:
         for planner in args.planner:
@@ -130,9 +136,6 @@ def plan_jobs(args) -> list[dict[str, Any]]:
 
 def measure_one(object_name: str, planner: str, grasp_id: int, overrides) -> dict:
     """Measure one database grasp in this process (the lab and database are cached)."""
-    from ncgrasp.station.hold.protocol import measure_grasp
-    from ncgrasp.station.hold.setup import get_lab
-
     scenario = cell_scenario(object_name, planner, overrides)
     db = cell_database(scenario)
     recs = [r for r in db.grasps if int(r.id) == int(grasp_id)]
@@ -183,9 +186,6 @@ def _run_local(jobs, overrides, progress, log) -> list[dict]:
 
 
 def _run_pool(jobs, overrides, workers: int, seed: int, progress, log) -> list[dict]:
-    from ncgrasp.experiments.campaign.specs import TrialSpec
-    from ncgrasp.experiments.campaign.pool import run_pool
-
     specs = {f"{j['object']}/{j['planner']}/{j['id']:04d}": j for j in jobs}
     trial_specs = [TrialSpec(k, j["object"], j["planner"], j["id"], seed, seed, tuple(overrides))
                    for k, j in specs.items()]
@@ -201,20 +201,15 @@ def _run_pool(jobs, overrides, workers: int, seed: int, progress, log) -> list[d
 
 
 def _progress_factory(enabled: bool):
-    from tqdm import tqdm
-
     def progress(it, total=None):
         return tqdm(it, total=total, desc="hold-test", unit="grasp", disable=not enabled, file=sys.stderr)
     return progress
 
 
 def _header(args, jobs) -> list[str]:
-    from ncgrasp.station.hold.setup import lab_physics
-
     sc = cell_scenario(args.object[0], args.planner[0], args.overrides)
     ph = lab_physics(sc, 9.81)
     p = sc.plant
-    from ncgrasp.experiments.results_md import command_line
 
     lines = [f"Command: `{command_line()}`",
              f"Grasps: top {args.grasps} by `{sc.selection.ranking_metric}` + {args.grasps} random (seed "
@@ -239,8 +234,6 @@ def _closing_text(sc) -> str:
 
 
 def _bench_text(rows, load: bool = True) -> str:
-    import numpy as np
-
     ok = [r for r in rows if r.get("status") == "ok"]
     lines = ["grasp                      wall_s  cpu_s  sim_s  dirs_to_cap"]
     for r in ok:
@@ -288,8 +281,6 @@ def _read_runs(dirs) -> tuple[list[dict], list[str]]:
 
 
 def _report(args) -> int:
-    from ncgrasp.experiments.results_md import command_line
-
     rows, header = _read_runs(args.report)
     out = make_output_dir(args.out)
     keys = list(dict.fromkeys((r["object"], r["planner"]) for r in rows))
@@ -304,9 +295,6 @@ def _report(args) -> int:
 
 def _write_named(args, out: Path, summaries: dict, header) -> None:
     if args.name:
-        from ncgrasp.experiments.labs.hold_report import summary_markdown
-        from ncgrasp.experiments.results_md import write_results
-
         write_results(out, args.name, summary_markdown(summaries, header, title=False))
 
 
@@ -337,8 +325,6 @@ def compare_markdown(runs: list[tuple[str, list[dict]]], different_grasps: bool 
     """Rows: cell x run, with the figures the fidelity goals name; then per run the
     totals over all cells. ``runs`` = [(label, hold.jsonl rows)], the same grasps each
     (``different_grasps``: as many grasps of the same cells, said above the table)."""
-    from ncgrasp.experiments.labs.hold_report import cell_summary
-
     _check_comparable(runs, different_grasps)
     cells = list(dict.fromkeys((r["object"], r["planner"]) for r in runs[0][1]))
 
@@ -376,8 +362,6 @@ def compare_markdown(runs: list[tuple[str, list[dict]]], different_grasps: bool 
 
 
 def _compare(args) -> int:
-    from ncgrasp.experiments.results_md import publish_results
-
     runs = [(f"`{d}`: {_run_overrides(Path(d))}", _read_runs([d])[0]) for d in args.compare]
     return publish_results(args.out, args.name or "hold-compare", compare_markdown(runs, args.different_grasps))
 
@@ -411,9 +395,6 @@ def run(args: argparse.Namespace) -> int:
 
 def write_outputs(out: Path, rows: list[dict], header=()) -> dict:
     """Write ``hold.jsonl``, ``summary.md`` and ``hold.png`` (atomically); return the cell summaries."""
-    from ncgrasp.experiments.labs.hold_report import cell_summary, plot_hold, summary_markdown
-    from ncgrasp.models.fileio import write_atomic
-
     cells = {}
     for r in rows:
         cells.setdefault((r["object"], r["planner"]), []).append(r)

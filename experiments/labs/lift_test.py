@@ -37,13 +37,25 @@ import argparse
 import dataclasses
 import functools
 import json
+import shlex
 import sys
 import time
 from pathlib import Path
 from typing import Any
 
-from ncgrasp.experiments.labs.cells import cell_database, cell_scenario
+import numpy as np
+from tqdm import tqdm
+
+from ncgrasp.experiments.campaign.fingerprint import database_part
+from ncgrasp.experiments.campaign.pool import run_pool
+from ncgrasp.experiments.campaign.specs import TrialSpec
 from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_dir, make_output_dir
+from ncgrasp.experiments.labs.cells import cell_database, cell_scenario
+from ncgrasp.experiments.results_md import publish_results, write_results
+from ncgrasp.models.fileio import write_atomic
+from ncgrasp.station.hold.lift import LiftSetup, lift_grasp
+from ncgrasp.station.hold.setup import get_lab
+from ncgrasp.station.scenario import ScenarioError, load_scenario
 
 #: the trial-function path the process pool runs (see :func:`run_lift_spec`)
 LIFT_FN = "ncgrasp.experiments.labs.lift_test:run_lift_spec"
@@ -116,8 +128,6 @@ def _drawn_overrides(overrides: tuple[str, ...]) -> tuple[tuple[str, float], ...
 
     Raises UsageError for an override that leaves a range (low != high: the replay has no
     draw of its own) and for ``object.mass_scale`` (the trial's drawn mass stays)."""
-    from ncgrasp.station.scenario import load_scenario
-
     keys = {item.split("=", 1)[0].strip() for item in overrides}
     if any(k == "object.mass_scale" or k.startswith("object.mass_scale.") for k in keys):
         raise UsageError("--set object.mass_scale: the lift rig replays each trial's drawn mass; "
@@ -138,9 +148,6 @@ def _drawn_overrides(overrides: tuple[str, ...]) -> tuple[tuple[str, float], ...
 
 def replay_one(row: dict, overrides) -> dict:
     """Replay one source trial row on the lift rig in this process (rig and database cached)."""
-    from ncgrasp.station.hold.lift import LiftSetup, lift_grasp
-    from ncgrasp.station.hold.setup import get_lab
-
     res = row["result"]
     scenario = cell_scenario(row["object_name"], row["planner"], overrides)
     db = cell_database(scenario)
@@ -175,8 +182,6 @@ def check_databases(source, jobs: list[dict], overrides) -> None:
     that id.  The campaign's ``campaign.json`` records every database's payload sha256
     (:func:`ncgrasp.experiments.campaign.fingerprint.database_part`); a run without it
     (a hand-made directory) is not checked."""
-    from ncgrasp.experiments.campaign.fingerprint import database_part
-
     path = Path(source) / "campaign.json"
     if not path.is_file():
         return
@@ -216,8 +221,6 @@ def plan_jobs(args, executed: dict[str, dict]) -> list[dict]:
 
 def cell_summary(rows: list[dict]) -> dict[str, Any]:
     """Counts per status, agreement with the station (held vs lost) and closing figures."""
-    import numpy as np
-
     n = len(rows)
     counts = {s: sum(r["status"] == s for r in rows) for s in STATUSES}
     judged = [r for r in rows if r["status"] != "error"]
@@ -253,8 +256,6 @@ def summary_markdown(cells: dict, header: list[str]) -> str:
 
 
 def _header(args, jobs) -> list[str]:
-    from ncgrasp.station.scenario import load_scenario
-
     sc = load_scenario(None, list(args.overrides))
     g = sc.hand.guarded
     closing = (f"guarded (squeeze <= {g.squeeze_torque} N m, squeeze_hold_kp {g.squeeze_hold_kp} N m/rad)"
@@ -277,7 +278,6 @@ def _validate(args) -> None:
     if not 1 <= args.workers <= MAX_WORKERS:
         raise UsageError(f"--workers must be in 1..{MAX_WORKERS}, got {args.workers}")
     check_output_dir(args.out)
-    from ncgrasp.station.scenario import ScenarioError, load_scenario
 
     try:
         load_scenario(None, list(args.overrides))
@@ -293,8 +293,6 @@ def _error_row(job: dict, message: str) -> dict:
 
 
 def _run(jobs, args) -> list[dict]:
-    from tqdm import tqdm
-
     bar = tqdm(total=len(jobs), desc="lift-test", unit="trial", disable=args.no_progress, file=sys.stderr)
     rows = []
     if args.workers == 1:
@@ -302,9 +300,6 @@ def _run(jobs, args) -> list[dict]:
             rows.append(replay_one(job, args.overrides))
             bar.update(1)
     else:
-        from ncgrasp.experiments.campaign.specs import TrialSpec
-        from ncgrasp.experiments.campaign.pool import run_pool
-
         specs = [TrialSpec(j["trial_id"], j["object_name"], j["planner"], j["index"], j["seed"],
                            j["master_seed"], tuple(args.overrides), payload=j) for j in jobs]
 
@@ -319,8 +314,6 @@ def _run(jobs, args) -> list[dict]:
 def _run_label(directory: Path) -> str:
     """A run's label: its command's ``--set`` overrides (from the sidecar), or ``default``,
     and the commit it ran at (the defaults are those of that commit)."""
-    import shlex
-
     meta = json.loads((directory / "lift.md.json").read_text()) if (directory / "lift.md.json").is_file() else {}
     words = shlex.split(meta.get("command", ""))
     sets = [words[i + 1] for i, w in enumerate(words[:-1]) if w == "--set"]
@@ -359,16 +352,11 @@ def compare_markdown(runs: list[tuple[str, list[dict]]]) -> str:
 
 
 def _compare(args) -> int:
-    from ncgrasp.experiments.results_md import publish_results
-
     runs = [(_run_label(Path(d)), read_run(d)) for d in args.compare]
     return publish_results(args.out, args.name or "lift-compare", compare_markdown(runs))
 
 
 def run(args: argparse.Namespace) -> int:
-    from ncgrasp.experiments.results_md import write_results
-    from ncgrasp.models.fileio import write_atomic
-
     _validate(args)
     if args.compare:
         return _compare(args)

@@ -17,7 +17,13 @@ from __future__ import annotations
 
 import argparse
 
+import numpy as np
+
 from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_dir, make_output_dir
+from ncgrasp.experiments.results_md import write_results
+from ncgrasp.planning.grasp import database_cache
+from ncgrasp.planning.grasp.piece_fill import depth_in_pieces, fill_summary, object_concave_edge_fill, object_piece_planes
+from ncgrasp.station.scenario import load_scenario
 
 OVER_M = 0.001
 
@@ -41,11 +47,6 @@ def _cell(s: dict) -> str:
 def fill_rows(objects, planners, n_grasps: int) -> list[tuple[str, str, dict]]:
     """``(object, where, fill_summary)`` rows: concave-edge points, then each planner's
     database contacts (all fingers, then finger 1, 2, 3)."""
-    import numpy as np
-
-    from ncgrasp.planning.grasp import database_cache
-    from ncgrasp.planning.grasp.piece_fill import depth_in_pieces, fill_summary, object_concave_edge_fill, object_piece_planes
-
     rows = []
     for name in objects:
         planes = object_piece_planes(name)
@@ -76,8 +77,6 @@ def run(args: argparse.Namespace) -> int:
     check_object_names(args.objects)
     n = args.grasps
     if n is None:
-        from ncgrasp.station.scenario import load_scenario
-
         n = load_scenario().selection.database_grasps
     if n < 1:
         raise UsageError(f"--grasps must be >= 1, got {n}")
@@ -86,7 +85,5 @@ def run(args: argparse.Namespace) -> int:
     text = markdown(fill_rows(args.objects, args.planners, n))
     print(text, end="")
     if args.out:
-        from ncgrasp.experiments.results_md import write_results
-
         write_results(make_output_dir(args.out), "piece-fill", text)
     return 0

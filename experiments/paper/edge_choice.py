@@ -18,9 +18,11 @@ import argparse
 
 import numpy as np
 
-import ncgrasp.models.objects
 from ncgrasp.experiments.errors import UsageError, check_object_names, make_output_dir
 from ncgrasp.experiments.results_md import markdown_table, write_results
+import ncgrasp.models.objects
+from ncgrasp.planning.grasp.database_cache import resolve_object
+from ncgrasp.planning.grasp.nc_planner import NCParams, NCPlanner
 
 RULES = ("length", "adaptive")
 
@@ -59,9 +61,6 @@ def edge_rates(planner, points_per_edge: int, seed: int = 0) -> np.ndarray:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ncgrasp.planning.grasp.database_cache import resolve_object
-    from ncgrasp.planning.grasp.nc_planner import NCParams, NCPlanner
-
     if args.grasps < 1 or args.seeds < 1 or args.edge_rates < 0:
         raise UsageError("--grasps and --seeds must be >= 1, --edge-rates >= 0")
     check_object_names(args.objects)

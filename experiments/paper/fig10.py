@@ -23,10 +23,11 @@ from pathlib import Path
 
 import numpy as np
 
-import ncgrasp.models.objects
 from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_dir, make_output_dir, seed_arg
 from ncgrasp.experiments.results_md import write_results
 from ncgrasp.models.fileio import replace_atomic, write_json
+import ncgrasp.models.objects
+from ncgrasp.planning.grasp.database_cache import make_planner, resolve_object
 
 DEFAULT_OBJECTS = ncgrasp.models.objects.names()
 #: the planners compared: NC, the paper's random baseline and the equal-budget random baseline
@@ -47,8 +48,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def collect(objects, n_grasps: int, seed: int) -> dict:
     """{object: {planner: {"status", "message", "grasps": [{standard: {...}, expanded: {...}}]}}}."""
-    from ncgrasp.planning.grasp.database_cache import make_planner, resolve_object
-
     data = {}
     for name in objects:
         obj = resolve_object(name)
@@ -116,7 +115,7 @@ def markdown(rows: list, n_grasps: int, seed: int) -> str:
 
 
 def plot(data: dict, path: Path) -> None:
-    import matplotlib
+    import matplotlib  # slow to import: only the figure needs it
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

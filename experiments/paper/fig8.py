@@ -25,12 +25,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
-
 import numpy as np
 
 from ncgrasp.experiments.errors import check_output_dir, make_output_dir
 from ncgrasp.experiments.results_md import write_results
 from ncgrasp.models.fileio import replace_atomic, write_atomic
+from ncgrasp.planning.metric import friction
+from ncgrasp.planning.metric.curvature import kappa_implicit
+from ncgrasp.planning.metric.quality import Contact, Grasp, MetricParams, evaluate
 
 C = 2.0
 MU = 0.5
@@ -80,9 +82,6 @@ class Fig8Row:
 
 def compute_row(family: str, alpha: float, h: float = H):
     """Evaluate one object; returns (Fig8Row, Grasp, MetricParams)."""
-    from ncgrasp.planning.metric.curvature import kappa_implicit
-    from ncgrasp.planning.metric.quality import Contact, Grasp, MetricParams, evaluate
-
     phi1, phi2 = implicit_boundaries(family, alpha)
     plus_minus_y = np.array([[0.0, 1.0], [0.0, -1.0]])
     p1, p2 = np.array([-C, 0.0]), np.array([C, 0.0])
@@ -133,7 +132,7 @@ def markdown_table(rows: list[Fig8Row], alphas=TABLE_ALPHAS) -> str:
 
 def plot_fig9(rows: list[Fig8Row], path: Path) -> None:
     """Ferrari-Canny and V_GWS vs alpha, standard and expanded, both families."""
-    import matplotlib
+    import matplotlib  # slow to import: only the figure needs it
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -170,11 +169,9 @@ def _draw_cone(ax, point, edges, color, ls, length):
 
 def plot_fig8(path: Path, h: float = H) -> None:
     """The six objects (parabola / cubic, alpha = 0, 2, 4) with standard (grey) and expanded (red) cones."""
-    import matplotlib
+    import matplotlib  # slow to import: only the figure needs it
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from ncgrasp.planning.metric import friction
 
     fig, axes = plt.subplots(2, 3, figsize=(10, 5.6))
     y = np.linspace(-Y0, Y0, 200)

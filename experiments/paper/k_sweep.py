@@ -19,9 +19,11 @@ import os
 
 import numpy as np
 
-import ncgrasp.models.objects
 from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_dir, seed_arg
 from ncgrasp.experiments.results_md import markdown_table, write_results
+import ncgrasp.models.objects
+from ncgrasp.planning.grasp.database_cache import make_planner, resolve_object
+from ncgrasp.planning.grasp.nc_planner import NCParams
 
 TOP = 10
 
@@ -48,9 +50,6 @@ def _row(res) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ncgrasp.planning.grasp.database_cache import make_planner, resolve_object
-    from ncgrasp.planning.grasp.nc_planner import NCParams
-
     check_object_names(args.objects)
     if not (TOP <= args.grasps <= 100_000 and 1 <= args.repeats <= 100 and all(8 <= k <= 1024 for k in args.k)):
         raise UsageError(f"--grasps must be in [{TOP}, 100000], --repeats in [1, 100] and every --k in [8, 1024]")

@@ -19,11 +19,14 @@ import time
 
 import numpy as np
 
-import ncgrasp.models.objects
 from ncgrasp.experiments.errors import (SEED_LIMIT, UsageError, check_object_names, check_output_dir, make_output_dir,
                                         seed_arg)
 from ncgrasp.experiments.results_md import write_results
 from ncgrasp.models.fileio import write_atomic, write_json
+import ncgrasp.models.objects
+from ncgrasp.planning.grasp.database_cache import make_planner, resolve_object
+from ncgrasp.planning.grasp.nc_planner import NCParams
+from ncgrasp.planning.grasp.sampler import PlanStatus
 
 #: the paper's Table I: average time (s) to generate grasps in simulation
 PAPER_TABLE1 = {"doralogo": {"nc": 4.974, "random": 8.735},
@@ -50,11 +53,6 @@ def _ms(x) -> str:
 
 def measure(objects, n_grasps: int, repeats: int, seed: int) -> dict:
     """Run every (object, planner, repeat); returns a JSON-able dict of the timings."""
-    from ncgrasp.planning.grasp.database_cache import make_planner, resolve_object
-    from ncgrasp.planning.grasp.sampler import PlanStatus
-
-    from ncgrasp.planning.grasp.nc_planner import NCParams
-
     out = {}
     for name in objects:
         obj = resolve_object(name)

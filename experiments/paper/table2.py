@@ -42,9 +42,14 @@ import time
 from pathlib import Path
 from typing import Sequence
 
+from tqdm import tqdm
+
 from ncgrasp.experiments.campaign.config import DEFAULT_TRIAL_FN, CampaignConfig, campaign_specs, validate_config
+from ncgrasp.experiments.campaign.executors import DaskExecutor, LocalExecutor
 from ncgrasp.experiments.campaign.inputs import prepare_inputs
 from ncgrasp.experiments.campaign.outputs import CampaignRun, report_only, write_outputs
+from ncgrasp.experiments.campaign.record import Recorder, parse_record_spec
+from ncgrasp.experiments.campaign.results_log import LOG_NAME, ResultsLog
 from ncgrasp.experiments.campaign.resume import load_previous, write_fingerprint
 from ncgrasp.experiments.campaign.rows import OUTCOMES
 from ncgrasp.experiments.campaign.specs import DEFAULT_OBJECTS, PLANNERS, TrialSpec
@@ -58,12 +63,10 @@ _SHORT = {"success": "S", "success_sliding": "s", "fail_sliding": "F",
 
 
 def _make_executor(cfg: CampaignConfig):
-    from ncgrasp.experiments.campaign.executors import DaskExecutor, LocalExecutor
-
     if cfg.executor == "local":
         return LocalExecutor(cfg.trial_fn, cfg.workers, cfg.timeout_s, log_dir=cfg.out / "logs")
     try:
-        import distributed# noqa: F401
+        import distributed  # noqa: F401 - optional dependency (the cluster extra)
     except ImportError:
         raise UsageError("--executor dask needs the 'cluster' extra: "
                          "python -m pip install 'ncgrasp[cluster]'") from None
@@ -90,8 +93,6 @@ def run_campaign(cfg: CampaignConfig, progress: bool = True) -> CampaignRun:
     UsageError
         For a bad configuration or an out directory holding another campaign.
     """
-    from ncgrasp.experiments.campaign.results_log import LOG_NAME
-
     validate_config(cfg)
     t0 = time.perf_counter()
     specs = campaign_specs(cfg)
@@ -124,10 +125,6 @@ def _execute(executor, cfg: CampaignConfig, specs: Sequence[TrialSpec], todo: Se
              done: dict[str, dict], log_path: Path, digest: str, progress: bool, recorder=None) -> int:
     """Run ``todo``, appending each row (with the fingerprint) to the log and to ``done``;
     ``recorder`` (``--record``) chooses and checks the replays."""
-    from tqdm import tqdm
-
-    from ncgrasp.experiments.campaign.results_log import ResultsLog
-
     cells = [f"{o}/{p}" for o in cfg.objects for p in cfg.planners]
     tally: dict[str, collections.Counter] = {c: collections.Counter() for c in cells}
     for row in done.values():
@@ -158,7 +155,6 @@ def _execute(executor, cfg: CampaignConfig, specs: Sequence[TrialSpec], todo: Se
 def _make_recorder(cfg: CampaignConfig, done_rows):
     if cfg.record is None:
         return None
-    from ncgrasp.experiments.campaign.record import Recorder
 
     return Recorder(cfg.record, cfg.out, done_rows)
 
@@ -166,8 +162,6 @@ def _make_recorder(cfg: CampaignConfig, done_rows):
 def _complete_replays(cfg: CampaignConfig, recorder, specs: Sequence[TrialSpec], progress: bool) -> None:
     """Record the chosen trials that have no replay yet (e.g. logged by an
     interrupted run) by running them again, then keep exactly the chosen set."""
-    from tqdm import tqdm
-
     missing = recorder.missing(specs)
     if missing:
         executor = _make_executor(cfg)
@@ -229,8 +223,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     record = None
     if args.record is not None:
-        from ncgrasp.experiments.campaign.record import parse_record_spec
-
         try:
             record = parse_record_spec(args.record)
         except ValueError as exc:

@@ -16,7 +16,9 @@ import argparse
 from pathlib import Path
 from typing import Any, Iterator, Mapping
 
-from ncgrasp.experiments.errors import UsageError
+from ncgrasp.experiments.campaign.results_log import read_rows
+from ncgrasp.experiments.errors import UsageError, check_output_dir
+from ncgrasp.experiments.results_md import write_results
 
 #: top-level row fields that describe the machine, not the trial
 MACHINE_FIELDS = ("wall_time_s", "cpu_time_s", "worker_pid")
@@ -44,8 +46,6 @@ def _log_path(arg: str) -> Path:
 
 
 def _rows_by_id(path: Path) -> dict[str, dict[str, Any]]:
-    from ncgrasp.experiments.campaign.results_log import read_rows
-
     rows: dict[str, dict[str, Any]] = {}
     for row in read_rows(path):
         tid = row.get("trial_id")
@@ -96,8 +96,6 @@ def compare(rows_a: Mapping[str, dict], rows_b: Mapping[str, dict],
 
 
 def run(args: argparse.Namespace) -> int:
-    from ncgrasp.experiments.errors import check_output_dir
-
     if args.out:
         check_output_dir(args.out)
     path_a, path_b = _log_path(args.run_a), _log_path(args.run_b)
@@ -117,8 +115,6 @@ def run(args: argparse.Namespace) -> int:
     text = "\n".join([*lines, summary])
     print(text)
     if args.out:
-        from ncgrasp.experiments.results_md import write_results
-
         md = f"Compared `{path_a}` (A) with `{path_b}` (B).\n\n" + text + "\n"
         write_results(args.out, "compare-runs", md)
     return 0 if same else 1

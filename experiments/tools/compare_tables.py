@@ -24,6 +24,7 @@ import json
 from pathlib import Path
 
 from ncgrasp.experiments.errors import UsageError, check_output_dir
+from ncgrasp.experiments.results_md import NAME_RE, publish_results
 
 __all__ = ["read_summary", "compare_markdown"]
 
@@ -132,8 +133,6 @@ def compare_markdown(runs: list[tuple[str, dict]]) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ncgrasp.experiments.results_md import NAME_RE, publish_results
-
     if not NAME_RE.match(args.name):
         raise UsageError(f"--name {args.name!r}: use lower-case letters, digits, - and _")
     check_output_dir(args.out)

@@ -17,6 +17,9 @@ import time
 
 from ncgrasp.experiments.errors import UsageError, check_output_dir, make_output_dir, seed_arg
 from ncgrasp.experiments.tools.plan import check_scale
+import ncgrasp.models.objects as mo
+from ncgrasp.planning.grasp import database_cache
+from ncgrasp.planning.grasp.mesh_checks import MeshError
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -37,10 +40,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    import ncgrasp.models.objects as mo
-    from ncgrasp.planning.grasp import database_cache
-    from ncgrasp.planning.grasp.mesh_checks import MeshError
-
     if args.grasps < 1:
         raise UsageError(f"--grasps must be >= 1, got {args.grasps}")
     check_scale(args.scale)

@@ -13,6 +13,8 @@ from __future__ import annotations
 import argparse
 
 from ncgrasp.experiments.errors import UsageError, check_object_names, make_output_dir
+from ncgrasp.experiments.results_md import markdown_table, write_results
+from ncgrasp.station.ik_diagnosis import diagnose, kind
 
 KINDS = ("solved", "hand_blocked_at_contact", "hand_blocked_preshape_only", "hand_free_arm_fails", "unreached")
 
@@ -34,9 +36,6 @@ def _split(text: str, what: str) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ncgrasp.experiments.results_md import markdown_table, write_results
-    from ncgrasp.station.ik_diagnosis import diagnose, kind
-
     objects = check_object_names(_split(args.objects, "objects"))
     planners = _split(args.planners, "planners")
     bad = [p for p in planners if p not in ("nc", "random")]

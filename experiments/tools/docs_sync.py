@@ -23,6 +23,8 @@ import re
 from pathlib import Path
 
 from ncgrasp.experiments.errors import UsageError
+from ncgrasp.experiments.results_md import read_sidecar
+from ncgrasp.models.fileio import write_atomic
 
 __all__ = ["begin_marker", "end_marker", "sync_text", "sync_page"]
 
@@ -66,9 +68,6 @@ def sync_text(page: str, content: str, meta: dict, append: bool = True) -> str:
 
 def sync_page(page_path: str | Path, results: list[str | Path], append: bool = True) -> list[str]:
     """Sync every results file into the page; -> the names synced (in order)."""
-    from ncgrasp.experiments.results_md import read_sidecar
-    from ncgrasp.models.fileio import write_atomic
-
     page_path = Path(page_path)
     page = page_path.read_text(encoding="utf-8") if page_path.exists() else ""
     names = []

@@ -23,7 +23,17 @@ import io
 import json
 from pathlib import Path
 
+import numpy as np
+from pydrake.geometry import Mesh, Meshcat, MeshcatParams, Rgba
+from pydrake.math import RigidTransform
+from pydrake.perception import BaseField, Fields, PointCloud
+
 from ncgrasp.experiments.errors import UsageError, check_object_names
+from ncgrasp.models.fileio import write_atomic
+import ncgrasp.models.objects
+from ncgrasp.station.perception.cloud import depth_to_points, transform, write_ply
+from ncgrasp.station.scenario import ScenarioError, load_scenario
+from ncgrasp.station.trial import settle_for_perception
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -35,7 +45,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _png(array, **kw) -> bytes:
-    import matplotlib
+    import matplotlib  # slow to import: only the figure needs it
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -46,8 +56,7 @@ def _png(array, **kw) -> bytes:
 
 
 def _depth_png(depth) -> bytes:
-    import numpy as np
-    from matplotlib import colormaps
+    from matplotlib import colormaps  # slow to import: only the figure needs it
 
     d = np.asarray(depth, dtype=float)
     ok = np.isfinite(d)
@@ -58,11 +67,6 @@ def _depth_png(depth) -> bytes:
 
 
 def _meshcat_page(scene_W, colors, X_est, X_true, mesh_path) -> str:
-    import numpy as np
-    from pydrake.geometry import Meshcat, MeshcatParams, Mesh, Rgba
-    from pydrake.math import RigidTransform
-    from pydrake.perception import BaseField, Fields, PointCloud
-
     meshcat = Meshcat(MeshcatParams(host="localhost"))
     cloud = PointCloud(len(scene_W), Fields(BaseField.kXYZs | BaseField.kRGBs))
     cloud.mutable_xyzs()[:] = np.asarray(scene_W, dtype=np.float32).T
@@ -83,7 +87,6 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {out} exists and is not a directory")
-    from ncgrasp.station.scenario import ScenarioError, load_scenario
 
     try:
         scenario = load_scenario(None, [f"object_name={name}", "perception.mode=rgbd", *args.overrides])
@@ -93,13 +96,6 @@ def run(args: argparse.Namespace) -> int:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise UsageError(f"cannot create --out {out}: {exc.strerror or exc}") from None
-
-    import numpy as np
-
-    import ncgrasp.models.objects
-    from ncgrasp.models.fileio import write_atomic
-    from ncgrasp.station.perception.cloud import depth_to_points, transform, write_ply
-    from ncgrasp.station.trial import settle_for_perception
 
     rig, X_true, depth_seed = settle_for_perception(scenario, args.seed)
     capture = rig.perceiver.capture(rig.context, images=True)

@@ -12,8 +12,14 @@ in millimetres.
 from __future__ import annotations
 
 import argparse
+import math
 
 from ncgrasp.experiments.errors import UsageError, check_output_file, seed_arg
+from ncgrasp.planning.grasp.database import GraspDatabase
+from ncgrasp.planning.grasp.database_cache import make_planner, resolve_object
+from ncgrasp.planning.grasp.mesh_checks import MeshError
+from ncgrasp.planning.grasp.nc_planner import NCParams
+from ncgrasp.planning.grasp.sampler import PlanStatus, PlannerParams
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -30,11 +36,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ncgrasp.planning.grasp.database_cache import make_planner, resolve_object
-    from ncgrasp.planning.grasp.database import GraspDatabase
-    from ncgrasp.planning.grasp.mesh_checks import MeshError
-    from ncgrasp.planning.grasp.sampler import PlannerParams, PlanStatus
-
     if args.grasps < 1:
         raise UsageError(f"--grasps must be >= 1, got {args.grasps}")
     if not 0 < args.time_budget <= 86400:
@@ -49,8 +50,6 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("--selection is an option of the NC planner (--planner nc)")
     nc = None
     if args.selection is not None:
-        from ncgrasp.planning.grasp.nc_planner import NCParams
-
         nc = NCParams(selection=args.selection)
     sampler = make_planner(args.planner, obj, PlannerParams(time_budget_s=args.time_budget), nc=nc)
     result = sampler.plan(args.grasps, args.seed)
@@ -72,8 +71,6 @@ def run(args: argparse.Namespace) -> int:
 
 def check_scale(scale: float) -> float:
     """``--scale`` must be a finite number > 0."""
-    import math
-
     if not (math.isfinite(scale) and scale > 0):
         raise UsageError(f"--scale must be a finite number > 0, got {scale}")
     return scale

@@ -43,6 +43,11 @@ from pathlib import Path
 
 from ncgrasp.experiments.errors import UsageError, check_output_file
 from ncgrasp.models.fileio import write_atomic
+from ncgrasp.planning.grasp.database_cache import resolve_object
+from ncgrasp.planning.grasp.mesh_checks import MeshError
+from ncgrasp.planning.metric.friction import DEFAULT_EDGES_3D
+from ncgrasp.planning.metric.quality import Contact, DEFAULT_K, DEFAULT_MU, DEFAULT_TORQUE_SCALE, Grasp, MetricParams, evaluate_batch, object_torque_scale
+from ncgrasp.planning.metric.wrench_space import MAX_LINF_CANDIDATES, linf_candidates
 
 #: grasps from which ``--workers auto`` starts a process pool
 AUTO_PARALLEL_MIN = 200
@@ -61,9 +66,6 @@ MIN_TORQUE_SCALE = 1e-6
 
 
 def add_arguments(parser) -> None:
-    from ncgrasp.planning.metric.quality import DEFAULT_K, DEFAULT_MU, DEFAULT_TORQUE_SCALE
-    from ncgrasp.planning.metric.friction import DEFAULT_EDGES_3D
-
     parser.add_argument("--input", required=True, metavar="FILE", help="grasps as JSON Lines or one JSON object")
     parser.add_argument("--output", metavar="FILE", help="write the JSON lines here instead of stdout")
     parser.add_argument("--mu", type=float, default=DEFAULT_MU, help=f"friction coefficient (default {DEFAULT_MU})")
@@ -117,8 +119,6 @@ def _check_keys(obj: dict, allowed: set, what: str) -> None:
 
 def parse_grasp(obj, defaults: dict):
     """Build (Grasp, MetricParams) from one decoded JSON object; raises _Bad."""
-    from ncgrasp.planning.metric.quality import Grasp
-
     if not isinstance(obj, dict):
         raise _Bad(f"a grasp must be a JSON object, got {type(obj).__name__}")
     _check_keys(obj, _GRASP_KEYS, "grasp")
@@ -163,8 +163,6 @@ def _grasp_params(obj: dict, defaults: dict):
 
 def _parse_contact(c, what: str, dim: int | None, params):
     """(Contact, its dimension) from one decoded contact; ``dim``: the previous contacts' (or None)."""
-    from ncgrasp.planning.metric.quality import Contact
-
     if not isinstance(c, dict):
         raise _Bad(f"{what} must be a JSON object")
     _check_keys(c, _CONTACT_KEYS, what)
@@ -193,8 +191,6 @@ def _parse_contact(c, what: str, dim: int | None, params):
 
 def checked_params(settings: dict):
     """:class:`MetricParams` from ``settings`` with this command's ranges; raises ValueError."""
-    from ncgrasp.planning.metric.quality import MetricParams
-
     if not 0.0 <= settings["mu"] <= MAX_MU:
         raise ValueError(f"mu must be in [0, {MAX_MU:g}], got {settings['mu']}")
     if not MIN_TORQUE_SCALE <= settings["torque_scale"] <= MAX_MAGNITUDE:
@@ -208,8 +204,6 @@ def checked_params(settings: dict):
 
 def _check_cost(n_contacts: int, dim: int | None, params) -> None:
     """Refuse a grasp whose L-infinity facet enumeration would take minutes."""
-    from ncgrasp.planning.metric.wrench_space import MAX_LINF_CANDIDATES, linf_candidates
-
     if dim is None or n_contacts == 0:
         return
     m = params.edges_for(dim)
@@ -279,10 +273,6 @@ def check_workers(value: str) -> str:
 
 def _object_defaults(object_or_mesh: str) -> dict:
     """``{"com", "torque_scale"}`` of a shipped object or a mesh file (UsageError if bad)."""
-    from ncgrasp.planning.grasp.database_cache import resolve_object
-    from ncgrasp.planning.grasp.mesh_checks import MeshError
-    from ncgrasp.planning.metric.quality import object_torque_scale
-
     try:
         obj = resolve_object(object_or_mesh)
     except MeshError as exc:
@@ -292,8 +282,6 @@ def _object_defaults(object_or_mesh: str) -> dict:
 
 
 def run(args) -> int:
-    from ncgrasp.planning.metric.quality import evaluate_batch
-
     for name in ("mu", "k", "torque_scale"):
         v = getattr(args, name)
         if not math.isfinite(v):

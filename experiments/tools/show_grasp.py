@@ -14,9 +14,19 @@ import argparse
 from pathlib import Path
 
 import numpy as np
+from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, Rgba, Sphere
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+from pydrake.systems.framework import DiagramBuilder
 
+from ncgrasp import models
 from ncgrasp.experiments.errors import UsageError, check_output_file
 from ncgrasp.models.fileio import write_atomic
+from ncgrasp.planning.grasp.database import DatabaseError, GraspDatabase
+from ncgrasp.planning.grasp.database_cache import resolve_object
+from ncgrasp.planning.grasp.mesh_checks import MeshError, mesh_sha256
+from ncgrasp.planning.metric import friction
 
 #: length of a drawn cone edge (m)
 CONE_LENGTH = 0.03
@@ -30,8 +40,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _cone_segments(p, n, kappa, mu, k, expanded):
-    from ncgrasp.planning.metric import friction
-
     t, u, w = friction.contact_frame(n)
     z = friction.zeta(kappa, k) if expanded else np.zeros(len(kappa))
     f = friction.edge_directions(t, u, w, mu, z)
@@ -45,14 +53,6 @@ def _cone_segments(p, n, kappa, mu, k, expanded):
 
 def render_html(db, grasp, mesh) -> str:
     """Standalone Meshcat HTML of one grasp of a database."""
-    from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, Rgba, Sphere
-    from pydrake.math import RigidTransform
-    from pydrake.multibody.parsing import Parser
-    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
-    from pydrake.systems.framework import DiagramBuilder
-
-    from ncgrasp import models
-
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
     parser = Parser(plant)
@@ -86,10 +86,6 @@ def render_html(db, grasp, mesh) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ncgrasp.planning.grasp.database_cache import resolve_object
-    from ncgrasp.planning.grasp.database import DatabaseError, GraspDatabase
-    from ncgrasp.planning.grasp.mesh_checks import MeshError
-
     check_output_file(args.out, "--out")
     try:
         db = GraspDatabase.load(args.db)
@@ -103,7 +99,6 @@ def run(args: argparse.Namespace) -> int:
         obj = resolve_object(args.mesh or db.header.object)
     except MeshError as exc:
         raise UsageError(f"{exc} (give the mesh with --mesh)") from None
-    from ncgrasp.planning.grasp.mesh_checks import mesh_sha256
 
     if mesh_sha256(obj.mesh) != db.header.mesh_sha256:
         raise UsageError(f"{args.db}: built for a different mesh than {obj.mesh_path}")

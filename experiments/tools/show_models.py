@@ -13,8 +13,17 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatVisualizerParams, Role
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import LoadModelDirectives, Parser, ProcessModelDirectives
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+from pydrake.systems.framework import DiagramBuilder
+
+from ncgrasp import models
 from ncgrasp.experiments.errors import check_output_dir, make_output_dir
+from ncgrasp.models import dora_hand
 from ncgrasp.models.fileio import write_atomic
+import ncgrasp.models.objects as objects
 
 #: Object name -> (x, y) of its frame O on the bin's inner floor (bin_origin frame) [m].
 LAYOUT = {
@@ -38,16 +47,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def build_html(collision: bool = False) -> str:
     """Build the scene, publish it to a local Meshcat and return its standalone HTML."""
-    from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatVisualizerParams, Role
-    from pydrake.math import RigidTransform
-    from pydrake.multibody.parsing import LoadModelDirectives, Parser, ProcessModelDirectives
-    from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
-    from pydrake.systems.framework import DiagramBuilder
-
-    from ncgrasp import models
-    import ncgrasp.models.objects as objects
-    from ncgrasp.models import dora_hand
-
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.001)
     parser = Parser(plant)

@@ -25,7 +25,14 @@ import sys
 import time
 from pathlib import Path
 
+from pydrake.geometry import Meshcat, MeshcatParams
+
 from ncgrasp.experiments.errors import UsageError, check_output_file, seed_arg
+from ncgrasp.planning.grasp.database import DatabaseError
+from ncgrasp.planning.grasp.mesh_checks import MeshError
+from ncgrasp.station import trial as station_trial
+from ncgrasp.station.replay import write_replay
+from ncgrasp.station.scenario import ScenarioError, load_scenario
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -41,8 +48,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _scenario(args):
-    from ncgrasp.station.scenario import ScenarioError, load_scenario
-
     overrides = []
     if args.object:
         overrides.append(f"object_name={args.object}")
@@ -57,9 +62,6 @@ def _scenario(args):
 
 def _database(scenario, station_trial):
     """Load the trial's grasp database before simulating (a bad file is the user's input)."""
-    from ncgrasp.planning.grasp.database import DatabaseError
-    from ncgrasp.planning.grasp.mesh_checks import MeshError
-
     try:
         return station_trial.load_database(scenario)
     except (DatabaseError, MeshError, ValueError) as exc:
@@ -74,15 +76,11 @@ def run(args: argparse.Namespace) -> int:
     if args.indent < 0:
         raise UsageError(f"--indent must be >= 0, got {args.indent}")
 
-    from ncgrasp.station import trial as station_trial
-
     _database(scenario, station_trial)
 
     meshcat = None
     rig = None
     if args.meshcat or record is not None:
-        from pydrake.geometry import Meshcat, MeshcatParams
-
         meshcat = Meshcat(MeshcatParams(host="localhost"))
         if args.meshcat:
             print(f"ncgrasp trial: Meshcat at {meshcat.web_url()}", file=sys.stderr)
@@ -109,7 +107,5 @@ def run(args: argparse.Namespace) -> int:
 def write_recording(rig, meshcat, path: Path) -> None:
     """Publish the trial's recorded animation and write Meshcat's standalone HTML
     atomically, the camera framing the bin and the hand (ncgrasp.station.replay)."""
-    from ncgrasp.station.replay import write_replay
-
     assert rig.meshcat is meshcat
     write_replay(rig, path)

@@ -37,6 +37,7 @@ import os
 import shutil
 import sys
 import tempfile
+from importlib.metadata import version
 from pathlib import Path
 
 import numpy as np
@@ -149,7 +150,7 @@ def constructive_pieces(name: str, shape: shapes.Shape) -> list[tuple[np.ndarray
     RuntimeError
         When a check fails (the shape's parts are wrong).
     """
-    from manifold3d import Manifold, OpType
+    from manifold3d import Manifold, OpType  # optional dependency (the models extra): only to regenerate the shipped objects
 
     tol = PARTS_VOLUME_RTOL * shape.solid.volume()
     pieces = []
@@ -189,7 +190,7 @@ def decompose(name: str, mesh: trimesh.Trimesh, shape: shapes.Shape) -> list[tup
 
 
 def _coacd_pieces(mesh: trimesh.Trimesh) -> list[tuple[np.ndarray, np.ndarray]]:
-    import coacd
+    import coacd  # optional dependency (the models extra): only to regenerate the shipped objects
 
     coacd.set_log_level("error")
     parts = coacd.run_coacd(coacd.Mesh(np.asarray(mesh.vertices), np.asarray(mesh.faces)), **COACD_PARAMS)
@@ -198,7 +199,7 @@ def _coacd_pieces(mesh: trimesh.Trimesh) -> list[tuple[np.ndarray, np.ndarray]]:
 
 def union_volume(pieces: list[tuple[np.ndarray, np.ndarray]]) -> float:
     """Volume of the union of convex pieces [m^3] (exact CSG with manifold3d)."""
-    from manifold3d import Manifold, OpType
+    from manifold3d import Manifold, OpType  # optional dependency (the models extra): only to regenerate the shipped objects
 
     solids = [Manifold.hull_points(np.ascontiguousarray(v)) for v, _ in pieces]
     return float(Manifold.batch_boolean(solids, OpType.Add).volume())
@@ -364,8 +365,6 @@ def generate(out: Path = DEFAULT_OUT, only: list[str] | None = None,
 
 
 def _version(dist: str) -> str:
-    from importlib.metadata import version
-
     return version(dist)
 
 

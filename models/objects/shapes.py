@@ -161,7 +161,7 @@ def _slab(solid: Manifold, z_lo: float | None, z_hi: float | None) -> Manifold:
 
 
 def _union():
-    from manifold3d import OpType
+    from manifold3d import OpType  # optional dependency (the models extra): only to regenerate the shipped objects
     return OpType.Add
 
 

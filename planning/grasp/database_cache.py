@@ -21,14 +21,18 @@ import json
 import os
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
+from ncgrasp import models
+import ncgrasp.models.objects as mo
 from ncgrasp.planning.grasp.database import SCHEMA_VERSION, DatabaseError, GraspDatabase
 from ncgrasp.planning.grasp.mesh_checks import MeshError, check_graspable_size, load_mesh, mesh_sha256
+from ncgrasp.planning.grasp.nc_planner import NCParams, NCPlanner
+from ncgrasp.planning.grasp.random_planner import RandomParams, RandomPlanner, RandomTopKPlanner
 from ncgrasp.planning.grasp.sampler import PlannerParams
 
 __all__ = ["PLANNERS", "DEFAULT_N_GRASPS", "DEFAULT_SEED", "ResolvedObject", "resolve_object",
@@ -72,8 +76,6 @@ def resolve_object(object_or_mesh: str | os.PathLike, scale: float = 1.0) -> Res
         Unknown name / missing file / bad mesh / a size the hand cannot grasp
         (outside ``mesh_checks.MIN_EXTENT_M``..``MAX_EXTENT_M``).
     """
-    import ncgrasp.models.objects as mo
-
     s = str(object_or_mesh)
     if s in mo.names():
         if scale != 1.0:
@@ -91,18 +93,12 @@ def resolve_object(object_or_mesh: str | os.PathLike, scale: float = 1.0) -> Res
 def make_planner(planner: str, obj: ResolvedObject, params: PlannerParams | None = None, nc=None):
     """The sampler of a planner name for an object (``nc``: NCParams of the NC planner)."""
     if planner == "nc":
-        from ncgrasp.planning.grasp.nc_planner import NCPlanner
-
         return NCPlanner(obj.mesh, params=params, com=obj.com, nc=nc)
     if nc is not None:
         raise ValueError(f"NC parameters given for the {planner!r} planner")
     if planner == "random":
-        from ncgrasp.planning.grasp.random_planner import RandomPlanner
-
         return RandomPlanner(obj.mesh, params=params, com=obj.com)
     if planner == "random_topk":
-        from ncgrasp.planning.grasp.random_planner import RandomTopKPlanner
-
         return RandomTopKPlanner(obj.mesh, params=params, com=obj.com)
     raise ValueError(f"unknown planner {planner!r} (choose from {', '.join(PLANNERS)})")
 
@@ -132,11 +128,6 @@ def planner_defaults(planner: str) -> dict:
     """The planner-specific parameters a cached database of ``planner`` is built with (the
     defaults :func:`make_planner` uses): part of the cache key, so a changed default (e.g. the NC
     planner's K or touch rule) never reuses a database built with the old one."""
-    from dataclasses import asdict
-
-    from ncgrasp.planning.grasp.nc_planner import NCParams
-    from ncgrasp.planning.grasp.random_planner import RandomParams
-
     if planner == "nc":
         return {"nc": asdict(NCParams())}
     if planner == "random_topk":
@@ -147,8 +138,6 @@ def planner_defaults(planner: str) -> dict:
 def cache_key(mesh_sha: str, planner: str, params: PlannerParams, n_grasps: int, seed: int) -> str:
     """Hex key of a database: mesh + hand + planner + parameters (shared and the planner's own)
     + count + seed + schema + algorithm version."""
-    from ncgrasp import models
-
     pp = params.to_dict()
     pp.pop("time_budget_s")  # how long we may wait does not change the grasps
     blob = json.dumps({"mesh": mesh_sha, "hand": _file_sha(models.hand_sdf_path()), "planner": planner,

@@ -21,6 +21,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import trimesh
+
+from ncgrasp import models
 
 __all__ = ["HandModel", "load_hand_model", "rotation_about", "rotation_about_axes", "transform_points"]
 
@@ -307,7 +310,7 @@ def _to_np(X) -> np.ndarray:
 
 
 def _shape_points(shape, spacing: float) -> np.ndarray:
-    from pydrake.geometry import Box, Capsule, Cylinder, Sphere, Convex, Mesh
+    from pydrake.geometry import Box, Capsule, Cylinder, Sphere, Convex, Mesh  # Drake only to read the hand's SDF: planning.grasp imports no simulator at module level
 
     if isinstance(shape, Box):
         return _sample_box(np.array([shape.width(), shape.depth(), shape.height()]), spacing)
@@ -318,8 +321,6 @@ def _shape_points(shape, spacing: float) -> np.ndarray:
     if isinstance(shape, Sphere):
         return _sample_sphere(shape.radius(), spacing)
     if isinstance(shape, (Convex, Mesh)):
-        import trimesh
-
         m = trimesh.load(shape.filename(), force="mesh")
         m.apply_scale(shape.scale())
         n = max(50, int(m.area / spacing**2))
@@ -329,6 +330,7 @@ def _shape_points(shape, spacing: float) -> np.ndarray:
 
 @functools.lru_cache(maxsize=4)
 def _load_cached(sdf_path: str, spacing: float) -> HandModel:
+    # Drake only to parse the hand's SDF: planning.grasp imports no simulator at module level
     from pydrake.geometry import Role
     from pydrake.multibody.parsing import Parser
     from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
@@ -338,8 +340,6 @@ def _load_cached(sdf_path: str, spacing: float) -> HandModel:
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
     parser = Parser(plant)
     try:
-        from ncgrasp import models
-
         models.register_package(parser)
     except Exception:  # the planner may be given an SDF outside the package
         pass
@@ -407,7 +407,5 @@ def load_hand_model(sdf_path: str | Path | None = None,
     point_spacing : float — spacing of the collision sample points (m)
     """
     if sdf_path is None:
-        from ncgrasp import models
-
         sdf_path = models.hand_sdf_path()
     return _load_cached(str(Path(sdf_path).resolve()), float(point_spacing))

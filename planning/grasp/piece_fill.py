@@ -26,8 +26,11 @@ from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
+import trimesh
 from scipy.spatial import ConvexHull
 
+import ncgrasp.models.objects as mo
+from ncgrasp.planning.grasp.mesh_checks import load_mesh
 from ncgrasp.planning.metric.curvature import DEFAULT_CONCAVE_ANGLE, concave_edges
 
 __all__ = ["FillReport", "piece_planes", "object_piece_planes", "depth_in_pieces",
@@ -63,10 +66,6 @@ def piece_planes(pieces: Sequence[np.ndarray]) -> list[np.ndarray]:
 
 def object_piece_planes(name: str) -> list[np.ndarray]:
     """:func:`piece_planes` of a shipped object's collision pieces (``collision_XX.obj``)."""
-    import trimesh
-
-    import ncgrasp.models.objects as mo
-
     return piece_planes([np.asarray(trimesh.load(p, force="mesh", process=False).vertices)
                          for p in mo.collision_paths(name)])
 
@@ -147,7 +146,4 @@ def concave_edge_fill(mesh, planes: Sequence[np.ndarray], spacing: float = DEFAU
 
 def object_concave_edge_fill(name: str, spacing: float = DEFAULT_SPACING) -> FillReport:
     """:func:`concave_edge_fill` of a shipped object (its mesh and its collision pieces)."""
-    import ncgrasp.models.objects as mo
-    from ncgrasp.planning.grasp.mesh_checks import load_mesh
-
     return concave_edge_fill(load_mesh(mo.mesh_path(name)), object_piece_planes(name), spacing)

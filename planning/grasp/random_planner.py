@@ -20,8 +20,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ncgrasp.planning.grasp.hand import rotation_about_axes
-from ncgrasp.planning.metric.quality import evaluate, ranking_hull
+from ncgrasp.planning.grasp.nc_planner import NCParams
 from ncgrasp.planning.grasp.sampler import CandidateBatch, GraspSampler, PlannerParams, PlanStatus
+from ncgrasp.planning.metric.quality import evaluate, ranking_hull
 
 __all__ = ["RandomParams", "RandomPlanner", "RandomTopKPlanner", "plan"]
 
@@ -120,8 +121,6 @@ class RandomTopKPlanner(RandomPlanner):
                  rand: RandomParams | None = None, budget: int | None = None):
         super().__init__(mesh, hand, params, com, rand)
         if budget is None:
-            from ncgrasp.planning.grasp.nc_planner import NCParams
-
             budget = NCParams().placement_tries
         if int(budget) != budget or budget < 1:
             raise ValueError(f"budget must be an integer >= 1, got {budget!r}")

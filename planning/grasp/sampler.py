@@ -24,13 +24,14 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 import trimesh
 
-from ncgrasp.planning.metric import curvature, friction
+from ncgrasp.models.dora_hand import open_configuration
+from ncgrasp.planning.grasp.hand import HandModel, load_hand_model
 from ncgrasp.planning.grasp.kinematic_closing import (ClosingParams, ClosingStatus, ObjectGeometry,
                               close_fingers, prepare_object)
-from ncgrasp.planning.grasp.hand import HandModel, load_hand_model
+from ncgrasp.planning.grasp.selection import SelectionRecord, best_index, screened_best
+from ncgrasp.planning.metric import curvature, friction
 from ncgrasp.planning.metric.quality import (TORQUE_SCALE_RULE, Contact, Grasp, GraspQuality, MetricParams, evaluate,
                               object_torque_scale)
-from ncgrasp.planning.grasp.selection import SelectionRecord, best_index, screened_best
 
 __all__ = ["PlannerParams", "PlanStatus", "CandidateBatch", "PlannedGrasp", "PlanResult",
            "GraspSampler", "contact_directions"]
@@ -75,8 +76,6 @@ class PlannerParams:
             raise ValueError(f"kappa_h must be > 0, got {self.kappa_h!r}")
 
     def to_dict(self) -> dict:
-        from dataclasses import asdict
-
         return asdict(self)
 
 
@@ -232,12 +231,7 @@ class GraspSampler(abc.ABC):
     def open_preshape(self) -> np.ndarray:
         """The hand's open pre-shape (n_q,), from :func:`ncgrasp.models.dora_hand.open_configuration`
         for the shipped hand; all joints at 0 for a hand with other joint names."""
-        try:
-            from ncgrasp.models.dora_hand import open_configuration
-
-            oc = open_configuration()
-        except ImportError:  # pragma: no cover - models always ships with planning
-            oc = {}
+        oc = open_configuration()
         if set(self.hand.joint_names) <= set(oc):
             return np.array([oc[n] for n in self.hand.joint_names], dtype=float)
         return np.zeros(self.hand.n_q)

@@ -38,6 +38,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.optimize import nnls
 
 from ncgrasp.planning.metric import wrench_space
 from ncgrasp.planning.metric.quality import ranking_hull_of_sets, ranking_sets
@@ -77,8 +78,6 @@ def _separating_direction(wrenches: np.ndarray) -> np.ndarray:
     about minus that distance (< 0: a certificate that the grasp is not in force closure).
     Any direction gives a valid bound, so the fit's accuracy never affects exactness.
     """
-    from scipy.optimize import nnls  # imported on first use
-
     rho = 10.0 * float(np.max(np.linalg.norm(wrenches, axis=1)))
     A = np.vstack([wrenches.T, np.full(len(wrenches), rho)])
     b = np.zeros(A.shape[0])

@@ -35,6 +35,9 @@ from typing import Callable
 
 import numpy as np
 
+from ncgrasp.planning.metric.mesh_section import section_kappa
+from ncgrasp.planning.metric.section_batch import section_kappa_batch
+
 #: default step h for the Dora Hand: about a finger pad's size, m
 DEFAULT_H = 0.01
 #: default concave-edge threshold: bending angle between the two face normals, rad (2 degrees;
@@ -189,8 +192,6 @@ def mesh_kappa(mesh, point, normal, directions, h: float = DEFAULT_H, window: fl
     -------
     kappa : (m,) float, 1/m (positive = concave).
     """
-    from ncgrasp.planning.metric.mesh_section import section_kappa
-
     # one contact: the reference path is as fast as the batched one or faster (the batch's
     # lockstep machinery pays off from a few contacts per call on: use mesh_kappa_batch)
     return section_kappa(mesh, point, normal, directions, _check_h(h), window)
@@ -215,8 +216,6 @@ def mesh_kappa_batch(mesh, points, normals, directions, h: float = DEFAULT_H,
     ok : (c,) bool, False where :func:`mesh_kappa` would raise ValueError because a
         section plane does not cut the mesh near the point.
     """
-    from ncgrasp.planning.metric.section_batch import section_kappa_batch
-
     return section_kappa_batch(mesh, points, normals, directions, _check_h(h), window)
 
 

@@ -32,6 +32,7 @@ import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.spatial import ConvexHull, QhullError
 
 #: relative tolerance (times the largest wrench norm) for "origin strictly inside"
 #: and for rank decisions
@@ -120,8 +121,6 @@ def hull_offsets(points: np.ndarray, with_normals: bool = False) -> tuple | None
     Returns None if the hull is of lower dimension or qhull fails; with ``with_normals``
     also the unit outward facet normals (F, D) of the same hull (the offsets are unchanged).
     """
-    from scipy.spatial import ConvexHull, QhullError  # imported on first use: fast package import
-
     tol = REL_TOL * _scale(points)
     if affine_rank(points, tol) < points.shape[1]:
         return None

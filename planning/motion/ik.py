@@ -31,6 +31,7 @@ from typing import Optional, Sequence
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
+from pydrake.multibody.tree import JointIndex
 from pydrake.solvers import SnoptSolver, Solve, SolverOptions
 
 
@@ -337,8 +338,6 @@ class ArmIk:
 
 
 def _joint_index(i: int):
-    from pydrake.multibody.tree import JointIndex
-
     return JointIndex(i)
 
 

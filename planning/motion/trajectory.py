@@ -118,7 +118,7 @@ class JointTrajectory:
 
     def to_piecewise_polynomial(self):
         """A Drake ``PiecewisePolynomial`` (cubic Hermite through q with v)."""
-        from pydrake.trajectories import PiecewisePolynomial
+        from pydrake.trajectories import PiecewisePolynomial  # Drake only for this export: ruckig needs none
 
         return PiecewisePolynomial.CubicHermite(self.times, self.q.T, self.v.T)
 

@@ -29,10 +29,11 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
+from ncgrasp.models.hand_names import HAND_JOINTS
 from ncgrasp.station.closing.squeeze import Squeeze, balanced_squeeze, hand_kinematics
-from ncgrasp.station.timeline import HandStep
-from ncgrasp.station.scenario import Scenario
 from ncgrasp.station.pick_candidates import close_target, preshape
+from ncgrasp.station.scenario import Scenario
+from ncgrasp.station.timeline import HandStep
 
 __all__ = ["ClosingCommand", "closing_command", "approach_preshape", "run_closing", "planned_squeeze"]
 
@@ -123,8 +124,6 @@ def planned_squeeze(X_OH: np.ndarray, q_hand: np.ndarray, contacts: Sequence, sc
     finger Jacobians at ``q_hand``, joint torques within ``hand.guarded.squeeze_torque``,
     friction at most ``min(hand.guarded.squeeze_friction, object.friction.low)`` (the lowest
     object-finger friction the grasp may meet)."""
-    from ncgrasp.models.hand_names import HAND_JOINTS
-
     g = scenario.hand.guarded
     X_OH = np.asarray(X_OH, dtype=float)
     R_HO = X_OH[:3, :3].T

@@ -34,13 +34,15 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.common.eigen_geometry import Quaternion
+from pydrake.math import RigidTransform, RotationMatrix
 
 from ncgrasp import models
+from ncgrasp.planning.motion.trajectory import JointLimits, ruckig_segment
 from ncgrasp.station.hold.protocol import ClosingBroken, close
 from ncgrasp.station.hold.realisation import realisation
 from ncgrasp.station.hold.setup import LabPhysics
+from ncgrasp.station.trial.classify import slip_summary
 
 __all__ = ["LiftStatus", "LiftSetup", "lift_trajectory", "lift_grasp", "HOLD_AFTER", "SAMPLE_DT"]
 
@@ -96,8 +98,6 @@ class LiftSetup:
 def lift_trajectory(trajectory_config):
     """The lifter's straight-up motion of ``lift_height`` from 0 (a JointTrajectory, 1 dof,
     m) with the station's limits: as a trial lifts when the lifter's range allows."""
-    from ncgrasp.planning.motion.trajectory import JointLimits, ruckig_segment
-
     t = trajectory_config
     limits = JointLimits([models.lifter_velocity_limit() * t.velocity_scale], [t.max_acceleration], [t.max_jerk],
                          [-1.0], [1.0])
@@ -117,8 +117,6 @@ def lift_grasp(lab, record, setup: LiftSetup) -> dict:
     ``max_angle_deg``, ``time_of_loss`` s after the lift started or None),
     ``t_closed`` (s of closing), ``lift_duration`` (s), ``diagnostics``, ``wall_s``,
     ``cpu_s``. Never raises for a broken simulation (status ``error``)."""
-    from ncgrasp.station.trial.classify import slip_summary
-
     wall0, cpu0 = time.perf_counter(), time.process_time()
     th = lab.scenario.thresholds
     row = {"id": int(record.id), "status": LiftStatus.ERROR.value, "diagnostics": None, "realisation": None,

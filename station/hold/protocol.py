@@ -30,6 +30,7 @@ from pydrake.systems.framework import EventStatus
 from ncgrasp.station.closing.command import run_closing
 from ncgrasp.station.hold.push import PushProfile
 from ncgrasp.station.hold.realisation import realisation
+from ncgrasp.station.trial.stepping import MONITOR_DT
 
 __all__ = ["ClosingBroken", "DIRECTIONS_H", "SLIP_DISTANCE", "HOLD_TIME", "RAMP_RATE", "CAP", "close", "hold_direction",
            "measure_grasp", "grasp_metrics"]
@@ -61,8 +62,6 @@ def close(lab, record, X_WH=None, X_WO=None, physics=None) -> dict:
 
     ``X_WH``, ``X_WO`` and ``physics`` go to the lift rig's ``reset`` (palm and object
     poses, RigidTransform; LabPhysics); the planned object pose is then ``X_WH X_OH^-1``."""
-    from ncgrasp.station.trial.stepping import MONITOR_DT
-
     closing = lab.reset(record, X_WH=X_WH, X_WO=X_WO, physics=physics)
     X_WO_planned = lab.X_WO_planned(record.X_OH)
     if X_WH is not None:

@@ -31,17 +31,18 @@ from pydrake.multibody.tree import FixedOffsetFrame, PdControllerGains, Prismati
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import Adder, ConstantVectorSource
+from pydrake.trajectories import PiecewisePolynomial
 
 from ncgrasp import models
-import ncgrasp.models.objects
 from ncgrasp.models.hand_names import FLANGES, HAND_JOINTS
+import ncgrasp.models.objects
 from ncgrasp.station.build import add_hand_drive, add_tactile_sensor, configure_instance_contact, plant_config
-from ncgrasp.station.timeline import CommandSource, HandStep, Timeline
 from ncgrasp.station.closing.command import ClosingCommand, approach_preshape, closing_command
 from ncgrasp.station.hold.push import ObjectPush, PushProfile
-from ncgrasp.station.trial.physics import finger_friction, set_object_physics
-from ncgrasp.station.scenario import Scenario
 from ncgrasp.station.pick_candidates import RANKING
+from ncgrasp.station.scenario import Scenario
+from ncgrasp.station.timeline import CommandSource, HandStep, Timeline
+from ncgrasp.station.trial.physics import finger_friction, set_object_physics
 
 __all__ = ["LabPhysics", "lab_physics", "HoldLab", "get_lab", "select_grasps"]
 
@@ -285,8 +286,6 @@ class HoldLab:
         """Lift rig: play ``lift`` (a 1-dof JointTrajectory of the lift joint's position,
         m; on the command source's lifter entry, its arm entries 0) from now on, the hand
         keeping its last command."""
-        from pydrake.trajectories import PiecewisePolynomial
-
         if not self.lift:
             raise ValueError("only the lift rig has a lift joint")
         n = _N_LIFTER + _N_ARM

@@ -25,6 +25,11 @@ index, unless it had one); its illustration role is untouched.
 from __future__ import annotations
 
 import numpy as np
+import trimesh
+from pydrake.common import MemoryFile
+from pydrake.geometry import ClippingRange, ColorRenderCamera, DepthRange, DepthRenderCamera, GeometryInstance, InMemoryMesh, MakeRenderEngineVtk, Mesh, PerceptionProperties, RenderCameraCore, RenderEngineVtkParams, RenderLabel, Role
+from pydrake.math import RigidTransform
+from pydrake.systems.sensors import CameraInfo, RgbdSensor
 
 from ncgrasp.station.perception.cloud import intrinsics_matrix
 from ncgrasp.station.perception.config import CameraSettings
@@ -39,8 +44,6 @@ CLIPPING = (0.01, 5.0)
 
 def camera_info(settings: CameraSettings):
     """Drake ``CameraInfo`` of ``settings`` (the same K as :func:`intrinsics`)."""
-    from pydrake.systems.sensors import CameraInfo
-
     K = intrinsics(settings)
     return CameraInfo(settings.width, settings.height, K[0, 0], K[1, 1], K[0, 2], K[1, 2])
 
@@ -52,8 +55,6 @@ def intrinsics(settings: CameraSettings) -> np.ndarray:
 
 def obj_with_face_normals(path) -> str:
     """OBJ text of the mesh at ``path`` with one flat normal per face (``f a//k b//k c//k``)."""
-    import trimesh
-
     mesh = trimesh.load(path, force="mesh", process=False)
     lines = [f"# {path} with flat face normals (ncgrasp.station.perception.camera)"]
     lines += [f"v {x:.9g} {y:.9g} {z:.9g}" for x, y, z in mesh.vertices]
@@ -64,9 +65,6 @@ def obj_with_face_normals(path) -> str:
 
 def _perceive_meshes_with_normals(plant, scene_graph, instance) -> None:
     """Move the perception role of ``instance``'s visual meshes to copies with normals."""
-    from pydrake.common import MemoryFile
-    from pydrake.geometry import GeometryInstance, InMemoryMesh, Mesh, PerceptionProperties, RenderLabel, Role
-
     inspector = scene_graph.model_inspector()
     source = plant.get_source_id()
     for bi in plant.GetBodyIndices(instance):
@@ -110,11 +108,6 @@ def add_camera(builder, plant, scene_graph, settings: CameraSettings, object_ins
     RgbdSensor
         The ``camera`` subsystem.
     """
-    from pydrake.geometry import (ClippingRange, ColorRenderCamera, DepthRange, DepthRenderCamera,
-                                  MakeRenderEngineVtk, RenderCameraCore, RenderEngineVtkParams)
-    from pydrake.math import RigidTransform
-    from pydrake.systems.sensors import RgbdSensor
-
     _perceive_meshes_with_normals(plant, scene_graph, object_instance)
     scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(RenderEngineVtkParams()))
     hand = plant.GetModelInstanceByName("dora_hand")

@@ -20,6 +20,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.geometry import Box
+
+from ncgrasp.models.fileio import write_atomic
 
 
 @dataclass(frozen=True)
@@ -121,8 +124,6 @@ def bin_interior(plant, scene_graph, bin_instance) -> BinInterior:
     the floor (the highest top among them), boxes above it are walls; a wall
     thinner along x than along y faces x.
     """
-    from pydrake.geometry import Box
-
     inspector = scene_graph.model_inspector()
     (body_index,) = plant.GetBodyIndices(bin_instance)
     body = plant.get_body(body_index)
@@ -160,8 +161,6 @@ def bin_interior(plant, scene_graph, bin_instance) -> BinInterior:
 
 def write_ply(path, points: np.ndarray, colors: np.ndarray | None = None) -> None:
     """Write an ASCII PLY of ``points`` (n, 3) [m] with optional ``colors`` (n, 3) uint8, atomically."""
-    from ncgrasp.models.fileio import write_atomic
-
     points = np.asarray(points, dtype=float)
     header = ["ply", "format ascii 1.0", f"element vertex {len(points)}",
               "property float x", "property float y", "property float z"]

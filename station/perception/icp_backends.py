@@ -22,7 +22,7 @@ class _SmallGicp:
 
     @staticmethod
     def cloud(points: np.ndarray, voxel: float):
-        import small_gicp
+        import small_gicp  # each ICP backend imports its library when chosen (open3d is optional)
 
         return small_gicp.preprocess_points(np.asarray(points, dtype=float), downsampling_resolution=voxel,
                                             num_neighbors=10, num_threads=1)
@@ -35,7 +35,7 @@ class _SmallGicp:
     def align(target, source, T_init: np.ndarray, max_distance: float, iterations: int,
               kind: str = "GICP") -> np.ndarray:
         """T_target_source; ``kind`` GICP (plane-to-plane) or ICP (point-to-point)."""
-        import small_gicp
+        import small_gicp  # each ICP backend imports its library when chosen (open3d is optional)
 
         res = small_gicp.align(target[0], source[0], target[1], init_T_target_source=T_init,
                                registration_type=kind, max_correspondence_distance=max_distance,
@@ -50,7 +50,7 @@ class _Open3d:
 
     @staticmethod
     def cloud(points: np.ndarray, voxel: float):
-        import open3d as o3d
+        import open3d as o3d  # each ICP backend imports its library when chosen (open3d is optional)
 
         pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(np.asarray(points, dtype=float)))
         pc = pc.voxel_down_sample(voxel)
@@ -64,7 +64,7 @@ class _Open3d:
     @staticmethod
     def align(target, source, T_init: np.ndarray, max_distance: float, iterations: int,
               kind: str = "GICP") -> np.ndarray:
-        import open3d as o3d
+        import open3d as o3d  # each ICP backend imports its library when chosen (open3d is optional)
 
         reg = o3d.pipelines.registration
         criteria = reg.ICPConvergenceCriteria(max_iteration=iterations)

@@ -15,7 +15,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from pydrake.math import RigidTransform
 
+from ncgrasp.planning.motion.trajectory import TrajectoryError, ruckig_segment
 from ncgrasp.station.perception.config import LookPose
 
 #: seed of the look pose IK's random restarts (a constant: the pose belongs to the station)
@@ -79,10 +81,6 @@ def plan_look(plant, planner, q_park: np.ndarray, X_WB: np.ndarray, X_PC: np.nda
     object_body : Body
         The object; planned as lying at the bin's floor centre (where it drops).
     """
-    from pydrake.math import RigidTransform
-
-    from ncgrasp.planning.motion.trajectory import TrajectoryError, ruckig_segment
-
     X_WC = look_camera_pose(X_WB, look)
     X_WP = RigidTransform(X_WC @ np.linalg.inv(X_PC))
     ctx = planner.context

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ncgrasp.station.perception.cloud import backproject_image
 from ncgrasp.station.perception.config import DepthNoise
 
 
@@ -47,8 +48,6 @@ def incidence_cosine(depth: np.ndarray, K: np.ndarray) -> np.ndarray:
     -------
     (h, w) float in [0, 1]; NaN where the normal is undefined (a neighbour invalid).
     """
-    from ncgrasp.station.perception.cloud import backproject_image
-
     P = backproject_image(depth, K)  # (h, w, 3) in C
     du = np.full_like(P, np.nan)
     dv = np.full_like(P, np.nan)

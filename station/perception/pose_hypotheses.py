@@ -16,7 +16,10 @@ from dataclasses import dataclass, field
 from functools import lru_cache
 
 import numpy as np
+import small_gicp
+import trimesh
 
+import ncgrasp.models.objects
 from ncgrasp.station.perception.symmetry import Symmetry, object_symmetry, pose_error
 
 #: deg, resting orientations (and hypotheses) closer than this are merged
@@ -54,8 +57,6 @@ class ModelCloud:
     def nearest(self, p_O: np.ndarray) -> np.ndarray:
         """Distance [m] from each point (n, 3) in O to the model surface (its dense samples)."""
         if self._tree is None:
-            import small_gicp
-
             self._tree = small_gicp.KdTree(self.dense, num_threads=1)
         _, sq = self._tree.batch_nearest_neighbor_search(np.asarray(p_O, dtype=float), num_threads=1)
         return np.sqrt(np.asarray(sq, dtype=float))
@@ -150,10 +151,6 @@ def _yaw_gap(R: np.ndarray, K: np.ndarray, symmetry: Symmetry) -> list[float]:
 @lru_cache(maxsize=16)
 def model_cloud(name: str, n_points: int) -> ModelCloud:
     """The shipped object ``name`` as a :class:`ModelCloud` (cached per process)."""
-    import trimesh
-
-    import ncgrasp.models.objects
-
     mesh = trimesh.load(ncgrasp.models.objects.mesh_path(name), force="mesh", process=False)
     com = np.asarray(ncgrasp.models.objects.info(name).com, dtype=float)
     points, faces = trimesh.sample.sample_surface_even(mesh, n_points, seed=0)

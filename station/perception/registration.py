@@ -40,11 +40,13 @@ from dataclasses import dataclass
 from typing import Optional
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from ncgrasp.station.perception.cloud import transform
 from ncgrasp.station.perception.config import Registration
 from ncgrasp.station.perception.icp_backends import BACKENDS, model_target
 from ncgrasp.station.perception.pose_hypotheses import ModelCloud, hypotheses, model_cloud
+from ncgrasp.station.perception.symmetry import axis_angle
 
 #: ``model_cloud`` is re-exported (its home is pose_hypotheses; the tests import it from here)
 __all__ = ["RegistrationStatus", "View", "RegistrationResult", "fitness_rmse", "contradicted", "score",
@@ -282,8 +284,6 @@ def _refine(model: ModelCloud, backend, fine_target, scene_fine, X_WO: np.ndarra
 
 
 def _scene_tree(points: np.ndarray):
-    from scipy.spatial import cKDTree
-
     return cKDTree(points)
 
 
@@ -306,7 +306,6 @@ def chamfer_objective(model: ModelCloud, X_WO: np.ndarray, scene_W: np.ndarray, 
 def _turn_about(X: np.ndarray, axis: int, angle: float, center: np.ndarray) -> np.ndarray:
     a = np.zeros(3)
     a[axis] = 1.0
-    from ncgrasp.station.perception.symmetry import axis_angle
 
     R = axis_angle(a, angle)
     out = X.copy()

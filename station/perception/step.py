@@ -25,9 +25,11 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 import numpy as np
+from pydrake.geometry import Role
+from scipy.spatial.transform import Rotation
 
-from ncgrasp.station.perception.cloud import BinInterior, bin_interior, crop_to_bin, depth_to_points, transform
 from ncgrasp.station.perception.camera import intrinsics
+from ncgrasp.station.perception.cloud import BinInterior, bin_interior, crop_to_bin, depth_to_points, transform
 from ncgrasp.station.perception.noise import apply_depth_noise
 from ncgrasp.station.perception.pose_hypotheses import model_cloud
 from ncgrasp.station.perception.registration import RegistrationResult, View, estimate_pose
@@ -97,8 +99,6 @@ class Perception:
 
 def pose7(X: np.ndarray) -> list:
     """[qw, qx, qy, qz, x, y, z] of a (4, 4) pose."""
-    from scipy.spatial.transform import Rotation
-
     x, y, z, w = Rotation.from_matrix(np.asarray(X)[:3, :3]).as_quat()
     return [float(w), float(x), float(y), float(z), *map(float, np.asarray(X)[:3, 3])]
 
@@ -149,8 +149,6 @@ class Perceiver:
 
     def object_labels(self) -> list[int]:
         """Render labels of the object's perception geometry."""
-        from pydrake.geometry import Role
-
         inspector = self.scene_graph.model_inspector()
         body = self.plant.GetBodyByName(self.object_name)
         frame = self.plant.GetBodyFrameIdOrThrow(body.index())

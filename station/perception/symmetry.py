@@ -31,6 +31,10 @@ from functools import lru_cache
 from typing import Literal
 
 import numpy as np
+import trimesh
+
+import ncgrasp.models.objects
+from ncgrasp.planning.grasp.mesh_geometry import closest_points
 
 
 @dataclass(frozen=True)
@@ -72,8 +76,6 @@ def axis_angle(axis: np.ndarray, angle: float) -> np.ndarray:
 
 
 def _max_deviation(mesh, samples: np.ndarray, center: np.ndarray, S: np.ndarray) -> float:
-    from ncgrasp.planning.grasp.mesh_geometry import closest_points
-
     moved = (samples - center) @ S.T + center
     return float(np.max(closest_points(mesh, moved)[1]))
 
@@ -93,8 +95,6 @@ def detect(mesh, center, tolerance: float = 5e-4, n_samples: int = 600) -> Symme
     n_samples : int
         Surface samples tested (fixed seed).
     """
-    import trimesh
-
     c = np.asarray(center, dtype=float)
     samples, _ = trimesh.sample.sample_surface_even(mesh, n_samples, seed=0)
     _, axes = np.linalg.eigh(np.asarray(mesh.moment_inertia))  # principal axes of inertia (volume-based)
@@ -118,10 +118,6 @@ def detect(mesh, center, tolerance: float = 5e-4, n_samples: int = 600) -> Symme
 @lru_cache(maxsize=16)
 def object_symmetry(name: str) -> Symmetry:
     """:func:`detect` on the shipped object ``name`` (cached per process)."""
-    import trimesh
-
-    import ncgrasp.models.objects
-
     mesh = trimesh.load(ncgrasp.models.objects.mesh_path(name), force="mesh", process=False)
     return detect(mesh, ncgrasp.models.objects.info(name).com)
 

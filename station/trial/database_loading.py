@@ -3,6 +3,8 @@ scenario's database (its ``grasp_db`` file, or the user cache built on first use
 once per process."""
 from __future__ import annotations
 
+from ncgrasp.planning.grasp.database import GraspDatabase
+from ncgrasp.planning.grasp.database_cache import get_or_build
 from ncgrasp.station.scenario import Scenario
 
 _DATABASES: dict = {}
@@ -19,12 +21,8 @@ def load_database(scenario: Scenario):
     db = _DATABASES.get(key)
     if db is None:
         if scenario.grasp_db is not None:
-            from ncgrasp.planning.grasp.database import GraspDatabase
-
             db = GraspDatabase.load(scenario.grasp_db)
         else:
-            from ncgrasp.planning.grasp.database_cache import get_or_build
-
             db = get_or_build(scenario.object_name, scenario.planner,
                               n_grasps=scenario.selection.database_grasps)
         if db.header.object != scenario.object_name:

@@ -11,20 +11,21 @@ import json
 import math
 
 import numpy as np
+from pydrake.geometry import MeshcatVisualizer
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-import ncgrasp.models.objects
 from ncgrasp.models.hand_names import FLANGES, HAND_JOINTS
+import ncgrasp.models.objects
 from ncgrasp.station.build import MakeStation
-from ncgrasp.station.timeline import CommandSource, HandStep, Timeline
-from ncgrasp.station.trial.physics import finger_friction
 from ncgrasp.station.perception.look import LookError, LookPlan, plan_look
 from ncgrasp.station.perception.step import Perceiver
 from ncgrasp.station.pinned import PinnedProbe
 from ncgrasp.station.scenario import Scenario
 from ncgrasp.station.task import PickPlanner
+from ncgrasp.station.timeline import CommandSource, HandStep, Timeline
+from ncgrasp.station.trial.physics import finger_friction
 
 
 def rig_key(scenario: Scenario) -> str:
@@ -90,8 +91,6 @@ class TrialRig:
         self.meshcat = meshcat
         self.visualizer = None
         if meshcat is not None:
-            from pydrake.geometry import MeshcatVisualizer
-
             found = [sys_ for sys_ in station.GetSystems() if isinstance(sys_, MeshcatVisualizer)]
             self.visualizer = found[0] if found else None
 
