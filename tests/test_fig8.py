@@ -4,7 +4,8 @@ import csv
 import numpy as np
 import pytest
 
-from ncgrasp.experiments import cli, fig8
+from ncgrasp.experiments import cli
+from ncgrasp.experiments.paper import fig8
 
 
 @pytest.fixture(scope="module")

@@ -11,9 +11,12 @@ gravity. The hand closes exactly as a trial closes it
   moved and whether everything is at rest;
 - :mod:`ncgrasp.station.hold.protocol` loads the object from the closed state along
   14 palm-frame directions (1 weight for 1 s, then +2 weights/s until it slips
-  more than 5 mm, at most 10 weights);
-- :mod:`ncgrasp.station.hold.summary` turns the rows into ``summary.md`` and
-  ``hold.png``.
+  more than 5 mm, at most 10 weights; the load itself: :mod:`ncgrasp.station.hold.push`);
+- :mod:`ncgrasp.station.hold.lift` replays the station's hand-off from the bin floor
+  to the fingers (the lift rig of ``ncgrasp lift-test``).
 
 :mod:`ncgrasp.station.hold.setup` builds the lab's diagram and picks the grasps.
+The command ``ncgrasp hold-test`` (:mod:`ncgrasp.experiments.labs.hold_test`) runs the
+lab; :mod:`ncgrasp.experiments.labs.hold_report` turns its rows into ``summary.md``
+and ``hold.png``.
 """

@@ -8,7 +8,7 @@ width must be > 0``).
 
 ``mode``
     ``rgbd``: the hand's camera looks at the bin and the pose is estimated
-    from the depth image (:mod:`ncgrasp.station.perception.estimate`);
+    from the depth image (:class:`ncgrasp.station.perception.step.Perceiver`);
     ``truth_noise``: the true pose perturbed by Gaussian noise
     (``position_noise_std``, ``rotation_noise_std_deg``), the arm stays parked.
 """
