@@ -31,7 +31,8 @@ from ncgrasp import models
 import ncgrasp.models.objects as mo
 from ncgrasp.planning.grasp.database import SCHEMA_VERSION, DatabaseError, GraspDatabase
 from ncgrasp.planning.grasp.mesh_checks import MeshError, check_graspable_size, load_mesh, mesh_sha256
-from ncgrasp.planning.grasp.nc_planner import NCParams, NCPlanner
+from ncgrasp.planning.grasp import nc_planner
+from ncgrasp.planning.grasp.nc_planner import NCPlanner
 from ncgrasp.planning.grasp.random_planner import RandomParams, RandomPlanner, RandomTopKPlanner
 from ncgrasp.planning.grasp.sampler import PlannerParams
 
@@ -128,10 +129,11 @@ def planner_defaults(planner: str) -> dict:
     """The planner-specific parameters a cached database of ``planner`` is built with (the
     defaults :func:`make_planner` uses): part of the cache key, so a changed default (e.g. the NC
     planner's K or touch rule) never reuses a database built with the old one."""
+    # read at call time (the module's attribute), as the import inside this function did before
     if planner == "nc":
-        return {"nc": asdict(NCParams())}
+        return {"nc": asdict(nc_planner.NCParams())}
     if planner == "random_topk":
-        return {"random": asdict(RandomParams()), "budget": NCParams().placement_tries}
+        return {"random": asdict(RandomParams()), "budget": nc_planner.NCParams().placement_tries}
     return {"random": asdict(RandomParams())}
 
 
