@@ -55,7 +55,10 @@ from ncgrasp.models.real_hand_fit import fit_pieces
 from ncgrasp.models.real_hand_meshes import HAND_DIR, obj_text
 from ncgrasp.models.real_hand_urdf import UrdfModel, matrix_rpy, read_urdf, zero_poses
 
-URDF_PATH = HAND_DIR / "dorahand_3f.urdf"
+#: the upstream URDF, verbatim; named .urdf.xml so that model loaders globbing *.urdf skip it
+#: (its mesh URLs name the upstream ROS package and STL files, which are not shipped)
+URDF_PATH = HAND_DIR / "upstream" / "dorahand_3f.urdf.xml"
+CONTROLLER_YAML = HAND_DIR / "upstream" / "joint_names_dorahand_3f.yaml"
 SDF_NAME, JSON_NAME, COLLISION_DIR = "dorahand_3f.sdf", "dorahand_3f.json", "collision"
 SOURCE = {"repository": "dorabot/DoraHand", "commit": "b02030163146fa82c7556ae75ca10f4a0b759970",
           "folder": "dorahand_model/dorahand_3f"}

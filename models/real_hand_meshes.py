@@ -45,7 +45,8 @@ LINK_NAMES = (
 )
 
 #: upstream files copied verbatim (source path relative to ``--source``, shipped name)
-VERBATIM = (("urdf/dorahand_3f.urdf", "dorahand_3f.urdf"),)
+VERBATIM = (("urdf/dorahand_3f.urdf", "upstream/dorahand_3f.urdf.xml"),
+            ("config/joint_names_dorahand_3f.yaml", "upstream/joint_names_dorahand_3f.yaml"))
 
 
 def load_stl(path: Path) -> trimesh.Trimesh:
