@@ -9,17 +9,18 @@ only collapses with zero quadric error, i.e. inside flat regions) and writes it 
 OBJ in the link frame of the URDF, in metres. It also copies the URDF verbatim.
 
 Lossy decimation was measured and rejected (``docs/real_hand.md``): at 4000 faces
-per finger link it moves the gripping faces by up to 1.1 mm (p99 0.88-1.09 mm),
-more than the 0.5 mm the collision pieces must keep to the manufacturer's mesh.
+per finger link it moves the gripping faces by 1.05-1.77 mm or opens holes (p99
+0.49-0.89 mm), more than the 0.5 mm the collision pieces must keep to the
+manufacturer's mesh.
 
 Run once per upstream change (the outputs are committed; the SDF generator
 :mod:`ncgrasp.models.real_hand` reads only the committed files)::
 
     python -m ncgrasp.models.real_hand_meshes --source DORAHAND/dorahand_model/dorahand_3f
 
-The decimation library is only needed here (``pip install ncgrasp[models]``);
-the OBJ text is written by :func:`obj_text` with fixed formatting, so one
-decimation result always gives the same bytes.
+The reduction library is only needed here (``pip install ncgrasp[models]``);
+the OBJ text is written by :func:`obj_text` with fixed formatting, so the same
+STL always gives the same bytes.
 """
 from __future__ import annotations
 
