@@ -9,20 +9,26 @@ pair's normal; hydroelastic contacts use the contact surface's area-weighted
 mean normal ``sum_f A_f n_f / |sum_f A_f n_f|`` over its faces f (a surface
 whose sum is zero is skipped).
 
-One evaluation per context (:func:`flange_forces`) serves both output ports:
-the sensor's cache entry depends on its input port only. Per step it skips
-the contact surfaces that touch no flange, gathers each remaining surface's
-face areas and normals with one ``map`` over pydrake's per-face accessors
-(pydrake 1.51 exposes no array accessor for them) and does the arithmetic
-in numpy, over all faces of a surface and all contacts at once.
-:func:`reference_flange_forces` is the original per-face loop, kept as the
-reference the tests hold the sensor to.
+One evaluation per context (:func:`flange_forces`) serves both output ports
+and :meth:`TactileSensor.forces`: the sensor's cache entry depends on its
+input port only. Per step it skips the contacts that touch no flange (two
+geometry-id look-ups each), gathers each remaining surface's face areas and
+normals with one ``map`` over pydrake's per-face accessors into numpy arrays
+and sums ``A_f n_f`` in one numpy reduction (pydrake 1.51 has no array accessor
+for a surface mesh's areas, normals or vertices: ``PolygonSurfaceMesh`` offers
+``face_data()`` and per-index ``area(f)``, ``face_normal(f)``, ``vertex(v)``;
+``HydroelasticContactInfo`` only ``F_Ac_W`` and the surface). The sums keep
+the reference's order: on the tests' recorded contact states the readings are
+bitwise those of :func:`reference_flange_forces`, the original per-face loop,
+kept as the reference the tests hold the sensor to within 1e-9 relative
+(``TactileSensor(reference=True)`` computes with it).
 
 The joint-angle sensors and the object's true pose are plain selections of
 the plant's state (see :mod:`ncgrasp.station.build`).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Mapping, Sequence
 
@@ -76,67 +82,73 @@ def _slot_maps(plant, flange_body_indices: Sequence, inspector) -> _SlotMaps:
     return _SlotMaps(body=body, geometry=geometry, k=len(body), plant=plant, inspector=inspector)
 
 
-def _mean_normal_sum(surface) -> np.ndarray:
-    """(3,) ``sum_f A_f n_f`` over the faces of a ContactSurface (W frame, m^2), summed
-    in face order as the reference does."""
+def _mean_normal_sum(surface) -> list[float]:
+    """``sum_f A_f n_f`` (3 floats, W frame, m^2) over the faces of a ContactSurface, in
+    one pass over its faces, summed in face order as the reference does."""
     mesh = surface.tri_mesh_W() if surface.is_triangle() else surface.poly_mesh_W()
     faces = range(mesh.num_elements())
     areas = np.fromiter(map(mesh.area, faces), dtype=float, count=len(faces))
     normals = np.array(list(map(mesh.face_normal, faces)), dtype=float).reshape(len(faces), 3)
     # axis-0 reduction of a C-contiguous (F, 3) array: sequential over the faces
-    return (areas[:, None] * normals).sum(axis=0)
+    return (areas[:, None] * normals).sum(axis=0).tolist()
 
 
-def _collect(results: ContactResults, maps: _SlotMaps):
-    """Forces ``f`` (C, 3) N, unnormalised normals (C, 3), slots (C, 2) (A, B; NO_SLOT if
-    not a flange) and a hydroelastic flag (C,) of the contacts that touch a flange, point
-    pairs first, each in its contact order."""
-    f, n, slots, hydro = [], [], [], []
+def _add(normal: list, tangential: list, slots: tuple, f, n) -> None:
+    """Add contact force ``f`` (3 floats, N) with unit normal ``n`` (3 floats) to both
+    ``slots`` (A, B; NO_SLOT: not a flange): ``|f . n|`` and ``|f - (f . n) n|``."""
+    fn = f[0] * n[0] + f[1] * n[1] + f[2] * n[2]
+    t0, t1, t2 = f[0] - fn * n[0], f[1] - fn * n[1], f[2] - fn * n[2]
+    ft = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+    for slot in slots:
+        if slot != NO_SLOT:
+            normal[slot] += abs(fn)
+            tangential[slot] += ft
+
+
+def _hydroelastic_slots(surface, maps: _SlotMaps) -> tuple[int, int]:
+    get = maps.geometry.get
+    a, b = surface.id_M(), surface.id_N()
+    slot_a, slot_b = get(a), get(b)
+    return (maps.geometry_slot(a) if slot_a is None else slot_a,
+            maps.geometry_slot(b) if slot_b is None else slot_b)
+
+
+def flange_forces(results: ContactResults, maps: _SlotMaps) -> FlangeForces:
+    """Normal and tangential force sums per slot, from one ContactResults (see the module).
+
+    Per contact that touches a flange: the force, the normal (a hydroelastic surface's
+    :func:`_mean_normal_sum`, normalised; skipped if zero) and a few flops; contacts
+    between other bodies cost two id look-ups. Point pairs first, then the hydroelastic
+    contacts, each in contact order (A then B), as the reference adds them."""
+    normal, tangential = [0.0] * maps.k, [0.0] * maps.k
     for i in range(results.num_point_pair_contacts()):
         info = results.point_pair_contact_info(i)
-        pair = (maps.body.get(int(info.bodyA_index()), NO_SLOT), maps.body.get(int(info.bodyB_index()), NO_SLOT))
-        if pair != (NO_SLOT, NO_SLOT):
-            f.append(info.contact_force())
-            n.append(info.point_pair().nhat_BA_W)
-            slots.append(pair)
-            hydro.append(False)
+        slots = (maps.body.get(int(info.bodyA_index()), NO_SLOT), maps.body.get(int(info.bodyB_index()), NO_SLOT))
+        if slots != (NO_SLOT, NO_SLOT):
+            _add(normal, tangential, slots, info.contact_force().tolist(), info.point_pair().nhat_BA_W.tolist())
     n_hydro = results.num_hydroelastic_contacts()
     if n_hydro and maps.inspector is None:
         raise RuntimeError("TactileSensor needs the scene graph inspector for hydroelastic contact")
     for i in range(n_hydro):
         info = results.hydroelastic_contact_info(i)
         surface = info.contact_surface()
-        pair = (maps.geometry_slot(surface.id_M()), maps.geometry_slot(surface.id_N()))
-        if pair != (NO_SLOT, NO_SLOT):
-            # force on B is -f_A; the slot sums are magnitudes, so the sign is irrelevant
-            f.append(-np.asarray(info.F_Ac_W().translational()))
-            n.append(_mean_normal_sum(surface))
-            slots.append(pair)
-            hydro.append(True)
-    return f, n, slots, hydro
+        slots = _hydroelastic_slots(surface, maps)
+        if slots == (NO_SLOT, NO_SLOT):
+            continue
+        x, y, z = _mean_normal_sum(surface)
+        norm = math.sqrt(x * x + y * y + z * z)
+        if norm == 0.0:
+            continue
+        # force on B is -f_A; the slot sums are magnitudes, so the sign is irrelevant
+        f = (-info.F_Ac_W().translational()).tolist()
+        _add(normal, tangential, slots, f, (x / norm, y / norm, z / norm))
+    return FlangeForces(normal=_frozen(normal), tangential=_frozen(tangential))
 
 
-def flange_forces(results: ContactResults, maps: _SlotMaps) -> FlangeForces:
-    """Normal and tangential force sums per slot, from one ContactResults (see the module)."""
-    f, n, slots, hydro = _collect(results, maps)
-    normal, tangential = np.zeros(maps.k), np.zeros(maps.k)
-    if f:
-        F, N = np.array(f, dtype=float).reshape(-1, 3), np.array(n, dtype=float).reshape(-1, 3)
-        S, is_hydro = np.array(slots, dtype=int).reshape(-1, 2), np.array(hydro, dtype=bool)
-        norm = np.sqrt((N * N).sum(axis=1))
-        keep = ~is_hydro | (norm > 0.0)
-        N = np.where(is_hydro[:, None], N / np.where(norm > 0.0, norm, 1.0)[:, None], N)
-        F, N, S = F[keep], N[keep], S[keep]
-        fn_signed = (F * N).sum(axis=1)
-        T = F - fn_signed[:, None] * N
-        fn, ft = np.abs(fn_signed), np.sqrt((T * T).sum(axis=1))
-        # both bodies of a contact, in contact order (A then B), as the reference adds them
-        flat, touched = S.ravel(), S.ravel() != NO_SLOT
-        normal = np.bincount(flat[touched], weights=np.repeat(fn, 2)[touched], minlength=maps.k)
-        tangential = np.bincount(flat[touched], weights=np.repeat(ft, 2)[touched], minlength=maps.k)
-    normal.setflags(write=False)
-    tangential.setflags(write=False)
-    return FlangeForces(normal=normal, tangential=tangential)
+def _frozen(values: list) -> np.ndarray:
+    array = np.array(values, dtype=float)
+    array.setflags(write=False)
+    return array
 
 
 def reference_flange_forces(results: ContactResults, maps: _SlotMaps) -> FlangeForces:
