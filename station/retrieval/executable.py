@@ -11,9 +11,10 @@ order (the grasp itself, then the way in), that fails:
 2. ``unreachable``: the palm is outside the arm's reach sphere (:mod:`.reach`);
 3. ``blocked_preshape``: the hand at ``X_WH`` in the pre-shape overlaps the bin,
    tray or floor by more than ``max_overlap``;
-4. ``blocked_sweep``: ... somewhere on the closing sweep, the joint-space line from
-   ``q_pre`` to ``q_plan`` (the guarded closing moves all joints together);
-5. ``blocked_planned``: ... at the planned angles;
+4. ``blocked_planned``: ... at the planned angles;
+5. ``blocked_sweep``: ... somewhere on the closing sweep, the joint-space line from
+   ``q_pre`` to ``q_plan`` (the guarded closing moves all joints together), both
+   ends being clear;
 6. ``blocked_approach``: ... in the pre-shape on the straight approach from the
    pregrasp (``approach_distance`` back along the approach axis) to ``X_WH``.
 
@@ -65,8 +66,8 @@ class ExecStatus(str, enum.Enum):
 
 
 #: the refusing stages, in the order a refusal is reported
-STAGE_ORDER = (ExecStatus.FROM_BELOW, ExecStatus.UNREACHABLE, ExecStatus.PRESHAPE, ExecStatus.SWEEP,
-               ExecStatus.PLANNED, ExecStatus.APPROACH)
+STAGE_ORDER = (ExecStatus.FROM_BELOW, ExecStatus.UNREACHABLE, ExecStatus.PRESHAPE, ExecStatus.PLANNED,
+               ExecStatus.SWEEP, ExecStatus.APPROACH)
 #: sample points evaluated per batch at most (memory of the temporaries: ~K x this x 24 B)
 _CHUNK_POINTS = 100_000
 #: motion samples evaluated together (a grasp leaves the motion after the block that refuses it)
@@ -160,8 +161,9 @@ class GraspCheck:
     grasp_id : int
     status : ExecStatus
     depth : float
-        m, the deepest sampled overlap at the refusing stage (0 when executable or
-        refused by a non-geometric stage).
+        m, the deepest sampled overlap at the refusing stage, or a lower bound on it
+        above the stage's limit for overlaps deeper than a point cell (0 when
+        executable or refused by a non-geometric stage).
     hand_body : str
         The hand body attaining it ("" when none).
     workcell_geometry : str
@@ -278,8 +280,8 @@ class ExecutableCheck:
         boxes = self._near_boxes(X_WH)
         alive = np.flatnonzero(~from_below & reachable) if not all_stages else np.arange(G)
         runs = ((ExecStatus.PRESHAPE, lambda a: self._static(X_WH[a], q_pre[a], boxes, with_palm=True)),
-                (ExecStatus.SWEEP, lambda a: self._sweep(X_WH[a], q_pre[a], q_plan[a], boxes)),
                 (ExecStatus.PLANNED, lambda a: self._static(X_WH[a], q_plan[a], boxes, with_palm=False)),
+                (ExecStatus.SWEEP, lambda a: self._sweep(X_WH[a], q_pre[a], q_plan[a], boxes)),
                 (ExecStatus.APPROACH, lambda a: self._approach(X_WH[a], q_pre[a], boxes)))
         stages = {}
         for stage, run in runs:

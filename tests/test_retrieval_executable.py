@@ -1,0 +1,143 @@
+"""The fast executability check (station/retrieval): analytic cases and agreement with
+the full hand-alone checks (Drake signed distances; the station's hand probe)."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ncgrasp.station.retrieval.agreement import agreement, perturbed_samples, table
+from ncgrasp.station.retrieval.executable import ExecStatus, ExecutableCheck, ExecutableConfig
+from ncgrasp.station.retrieval.reach import ReachSphere
+from ncgrasp.station.retrieval.reference import ExactHandCheck
+
+#: palm +z (the approach axis, along which straight fingers point) straight down
+R_DOWN = np.diag([1.0, -1.0, -1.0])
+
+
+@pytest.fixture(scope="module")
+def check() -> ExecutableCheck:
+    return ExecutableCheck(ExecutableConfig(approach_distance=0.0))
+
+
+@pytest.fixture(scope="module")
+def exact(check) -> ExactHandCheck:
+    return ExactHandCheck(check.joint_names)
+
+
+def _floor_top(check) -> np.ndarray:
+    """The bin floor plate's top centre in W, from the workcell boxes."""
+    b = check.boxes
+    k = b.names.index("bin::floor_plate_collision")
+    return b.p_WB[k] + b.R_WB[k] @ np.array([0.0, 0.0, b.half[k][2]])
+
+
+def _palm_at(check, height: float, R=R_DOWN) -> np.ndarray:
+    X = np.eye(4)
+    X[:3, :3] = R
+    X[:3, 3] = _floor_top(check) + np.array([0.0, 0.0, height])
+    return X
+
+
+def _lowest(check, q) -> float:
+    """m, the largest extent of the hand along palm +z at joint angles q (dense points)."""
+    return float(check.hand.model.all_points_H(np.asarray(q, dtype=float))[:, 2].max())
+
+
+def _one(check, X_WH, q_plan, q_pre=None, reach=None):
+    q_pre = q_plan if q_pre is None else q_pre
+    rep = check.check(X_WH[None], np.asarray(q_plan)[None], np.asarray(q_pre)[None], np.eye(4), reach)
+    return rep.checks()[0]
+
+
+def test_palm_far_above_the_bin_is_clear(check):
+    q = np.zeros(check.hand.model.n_q)
+    X = _palm_at(check, 0.30)
+    res = _one(check, X, q)
+    assert res.status is ExecStatus.EXECUTABLE and res.depth == 0.0
+    far = ReachSphere(center_W=X[:3, 3] + np.array([2.0, 0.0, 0.0]), radius=1.05)
+    assert _one(check, X, q, reach=far).status is ExecStatus.UNREACHABLE
+
+
+def test_hand_pushed_into_the_floor_is_refused_at_preshape(check, exact):
+    q = np.zeros(check.hand.model.n_q)
+    X = _palm_at(check, _lowest(check, q) - 0.010)          # straight fingertips 10 mm into the floor
+    res = _one(check, X, q)
+    assert res.status is ExecStatus.PRESHAPE
+    assert res.workcell_geometry == "bin::floor_plate_collision" and "flange3" in res.hand_body
+    # the reported depth is the deepest sample's, or a certain lower bound on it
+    assert check.static_limit < res.depth <= -exact.deepest(X, q)[0] + 1e-9
+
+
+def test_planned_fingers_10mm_in_the_floor_are_refused_at_planned_angles(check, exact):
+    """Finger 1 straight down at the planned angles, swung out by 0.5 rad in the
+    pre-shape by 0.7 rad (its tip then ~20 mm higher); fingers 2 and 3 curled out of the way."""
+    n_q = check.hand.model.n_q
+    q_plan = np.zeros(n_q)
+    q_plan[3:] = 0.8
+    q_pre = q_plan.copy()
+    q_pre[0] = -0.7
+    X = _palm_at(check, _lowest(check, q_plan) - 0.010)
+    assert exact.deepest(X, q_pre)[0] > -0.001, "precondition: the pre-shape clears the floor"
+    assert exact.deepest(X, q_plan)[0] == pytest.approx(-0.010, abs=5e-4)
+    res = _one(check, X, q_plan, q_pre)
+    assert res.status is ExecStatus.PLANNED and res.hand_body.startswith("finger1")
+
+
+def test_a_sweep_through_the_floor_is_refused_at_the_sweep(check, exact):
+    """Finger 1 swings from -0.5 to +0.5 rad through straight down, 6 mm into the floor
+    there; both ends clear the floor."""
+    n_q = check.hand.model.n_q
+    q_mid = np.zeros(n_q)
+    q_mid[3:] = 0.8
+    q_pre, q_plan = q_mid.copy(), q_mid.copy()
+    q_pre[0], q_plan[0] = -0.5, 0.5
+    X = _palm_at(check, _lowest(check, q_mid) - 0.006)
+    assert max(exact.deepest(X, q_pre)[0], exact.deepest(X, q_plan)[0]) > -0.001, "precondition"
+    assert exact.deepest(X, q_mid)[0] < -0.005
+    assert _one(check, X, q_plan, q_pre).status is ExecStatus.SWEEP
+
+
+@pytest.mark.parametrize("into", [-0.002, 0.0005, 0.0010])
+def test_small_overlaps_within_the_tolerance_are_accepted(check, exact, into):
+    """Straight fingertips' flat faces on the floor: overlaps up to max_overlap - h are
+    accepted (h = the points' covering radius; vertices are sampled exactly here)."""
+    assert into < check.static_limit
+    q = np.zeros(check.hand.model.n_q)
+    X = _palm_at(check, _lowest(check, q) - into)
+    assert _one(check, X, q).status is ExecStatus.EXECUTABLE
+    assert -exact.deepest(X, q)[0] <= check.config.max_overlap
+
+
+@pytest.mark.parametrize("into", [0.0031, 0.005])
+def test_overlaps_beyond_the_tolerance_are_refused(check, into):
+    q = np.zeros(check.hand.model.n_q)
+    X = _palm_at(check, _lowest(check, q) - into)
+    assert _one(check, X, q).status is ExecStatus.PRESHAPE
+
+
+def test_the_tolerance_must_exceed_the_sampling_error():
+    with pytest.raises(ValueError, match="covering radius"):
+        ExecutableCheck(ExecutableConfig(max_overlap=0.001))
+
+
+def test_all_stages_gives_the_same_statuses(check):
+    rng = np.random.default_rng(5)
+    samples = perturbed_samples("duck", 2, 20, check, rng)
+    for s in samples:
+        a = check.check(s.X_OH, s.q_plan, s.q_pre, s.X_WO)
+        b = check.check(s.X_OH, s.q_plan, s.q_pre, s.X_WO, all_stages=True)
+        assert a.status == b.status
+
+
+def test_agreement_with_the_full_checks():
+    """No grasp the fast check calls clear may be refused by the exact reference or by
+    the station's hand probe (100 perturbed palm poses of duck and bottle grasps)."""
+    check = ExecutableCheck(ExecutableConfig(max_approach_z=1.0))
+    rng = np.random.default_rng(2323)
+    samples = [s for name in ("duck", "bottle") for s in perturbed_samples(name, 5, 10, check, rng)]
+    result = agreement(samples, check, sweep_samples=20, approach_samples=8)
+    print("\n" + table(result))
+    for name in ("exact", "probe"):
+        assert result[name].get(("clear", "refused"), 0) == 0, name
+        assert result[name].get(("clear", "clear"), 0) >= 10, f"too few clear samples to test {name}"
+        assert result[name].get(("refused", "refused"), 0) >= 10, f"too few refused samples to test {name}"
