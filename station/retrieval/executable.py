@@ -84,9 +84,18 @@ class ExecutableConfig:
     ----------
     max_overlap : float
         m, the largest overlap of any hand collision surface with the bin, tray or
-        floor an accepted grasp may have, at any checked configuration.  Default 3 mm
-        (argued in docs: the IK lands the palm within 1.7 mm of its target, the point
-        sampling costs 1.5 mm, the rest is the closing sweep's sampling).
+        floor an accepted grasp may have, at any checked configuration.  Default 3 mm:
+        (i) below ~1.7 mm a planned overlap is not resolvable, because the IK places
+        the palm only within sqrt(3) x 0.5 mm + 0.25 deg x 0.2 m = 1.7 mm of its
+        target (``ik.position_tolerance``, ``ik.orientation_tolerance_deg``, the
+        hand's 0.2 m extent); (ii) the check certifies ``max_overlap`` from samples,
+        which costs the covering radius (1.5 mm at 2 mm spacing) plus half the sweep
+        resolution (1 mm), so 3 mm is the smallest round value whose sampled limits
+        stay positive (1.47 mm static, 0.47 mm on motions): every grasp overlapping
+        less than 0.47-1.47 mm is accepted, none overlapping more than 3 mm is;
+        (iii) it stays below half the thinnest workcell box (the tray's 10 mm walls),
+        so no overlap can hide from the surface points; (iv) it is 5x below the
+        15 mm ``ik.finger_floor_penetration`` that lets fingers jam on the floor.
     point_spacing : float
         m, sample spacing on the hand's collision surfaces.
     sweep_resolution : float
