@@ -22,9 +22,12 @@ from pydrake.systems.framework import DiagramBuilder
 
 from ncgrasp import models
 from ncgrasp.station import sensors
-from ncgrasp.station.build import FLANGES, add_hand_drive, add_tactile_sensor
+from ncgrasp.models.hand_names import FLANGES
+from ncgrasp.station.build import add_hand_drive, add_tactile_sensor
 from ncgrasp.station.scenario import load_scenario
 from ncgrasp.station.sensors import TactileSensor
+from ncgrasp.station.hold.setup import HoldLab
+from ncgrasp.station.trial import load_database
 
 GOLDEN_DBS = Path(__file__).resolve().parent / "golden" / "regression_dbs"
 RTOL = 1e-9
@@ -59,8 +62,6 @@ def _record(sim, context, plant, until) -> list:
 @pytest.fixture(scope="module")
 def duck_closing() -> Recording:
     """The hold lab's guarded closing on the duck's NC grasp 1 (pinned golden database)."""
-    from ncgrasp.station.hold.setup import HoldLab
-    from ncgrasp.station.trial import load_database
 
     sc = load_scenario(None, ["object_name=duck", "planner=nc", f"grasp_db={GOLDEN_DBS / 'duck-nc.json'}"])
     lab = HoldLab(sc)

@@ -28,7 +28,7 @@ from pydrake.math import RigidTransform
 from scipy.spatial.transform import Rotation
 
 from ncgrasp.models import objects
-from ncgrasp.station.grasp_database import load_database
+from ncgrasp.station.trial import load_database
 from ncgrasp.station.hand_probe import HandProbe
 from ncgrasp.station.retrieval.executable import ExecutableCheck, ExecutableConfig
 from ncgrasp.station.retrieval.grasp_arrays import grasp_arrays

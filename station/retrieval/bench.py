@@ -14,7 +14,7 @@ import numpy as np
 import trimesh
 
 from ncgrasp.models import objects
-from ncgrasp.station.grasp_database import load_database
+from ncgrasp.station.trial import load_database
 from ncgrasp.station.retrieval.agreement import random_resting_pose
 from ncgrasp.station.retrieval.executable import ExecutableCheck, ExecutableConfig
 from ncgrasp.station.retrieval.grasp_arrays import grasp_arrays

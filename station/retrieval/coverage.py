@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ncgrasp.station.grasp_database import load_database
+from ncgrasp.station.trial import load_database
 from ncgrasp.station.retrieval.executable import ExecutableCheck, ExecutableConfig
 from ncgrasp.station.retrieval.grasp_arrays import grasp_arrays
 from ncgrasp.station.retrieval.reach import reach_sphere_from_plant

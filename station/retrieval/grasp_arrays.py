@@ -5,7 +5,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ncgrasp.station.task import RANKING, preshape
+from ncgrasp.station.pick_candidates import RANKING, preshape
 
 __all__ = ["GraspArrays", "grasp_arrays"]
 

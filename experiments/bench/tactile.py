@@ -13,7 +13,7 @@ N by the ranking plus N seeded random ones, as ``ncgrasp hold-test`` picks them)
   sensor, alternating which runs first: CPU seconds per grasp each, and whether the
   rows are identical (timing fields aside).
 
-    python -m ncgrasp.experiments.bench_tactile [--object duck] [--planner nc] [--grasps 1] [--seed 0] [--repeat 1]
+    python -m ncgrasp.experiments.bench.tactile [--object duck] [--planner nc] [--grasps 1] [--seed 0] [--repeat 1]
 """
 from __future__ import annotations
 
@@ -28,6 +28,14 @@ from contextlib import contextmanager
 import numpy as np
 
 from ncgrasp.experiments.errors import UsageError, seed_arg
+from ncgrasp.station.hold.setup import HoldLab
+from ncgrasp.station.closing.command import run_closing
+from ncgrasp.station.hold.protocol import DIRECTIONS_H, CAP, HOLD_TIME, RAMP_RATE
+from ncgrasp.station.hold.push import PushProfile
+from ncgrasp.station.sensors import flange_forces, reference_flange_forces
+from ncgrasp.station.hold.protocol import measure_grasp
+from ncgrasp.experiments.labs.cells import cell_database, cell_scenario
+from ncgrasp.station.hold.setup import select_grasps
 
 #: row fields that measure time, not the simulation
 TIMING_FIELDS = ("cpu_s", "wall_s", "wall_close_s")
@@ -60,7 +68,6 @@ def _reference_sensor():
 
 def _labs(scenario):
     """(reference lab, new lab): two HoldLabs of ``scenario``."""
-    from ncgrasp.station.hold.setup import HoldLab
 
     with _reference_sensor():
         ref = HoldLab(scenario)
@@ -69,9 +76,6 @@ def _labs(scenario):
 
 def _record(lab, rec) -> tuple[list, list]:
     """Cloned ContactResults of every step of ``rec``'s closing, and of 1 s of its first load."""
-    from ncgrasp.station.closing.command import run_closing
-    from ncgrasp.station.hold.protocol import DIRECTIONS_H, CAP, HOLD_TIME, RAMP_RATE
-    from ncgrasp.station.hold.push import PushProfile
 
     port = lab.plant.get_contact_results_output_port()
     dt = lab.scenario.plant.time_step
@@ -95,7 +99,6 @@ def _record(lab, rec) -> tuple[list, list]:
 
 def _replay(lab, states) -> dict:
     """Time both implementations on the recorded ``states`` in alternating blocks."""
-    from ncgrasp.station.sensors import flange_forces, reference_flange_forces
 
     maps = lab.tactile._maps
     results = [s.get_value() for s in states]
@@ -129,7 +132,6 @@ def _replay(lab, states) -> dict:
 def _protocol(labs, recs, repeat: int) -> dict:
     """CPU seconds of each grasp's full hold protocol per sensor (the fastest of ``repeat``
     runs), alternating the order."""
-    from ncgrasp.station.hold.protocol import measure_grasp
 
     cpu = {"reference": [], "vectorised": []}
     identical = True
@@ -151,8 +153,6 @@ def _protocol(labs, recs, repeat: int) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ncgrasp.experiments.hold_test_cli import cell_database, cell_scenario
-    from ncgrasp.station.hold.setup import select_grasps
 
     if args.grasps < 1 or args.repeat < 1:
         raise UsageError("--grasps and --repeat must be >= 1")
@@ -179,7 +179,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m ncgrasp.experiments.bench_tactile", description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m ncgrasp.experiments.bench.tactile", description=__doc__.split("\n")[0])
     add_arguments(parser)
     try:
         return run(parser.parse_args(argv))
