@@ -44,6 +44,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "perceive": ("ncgrasp.experiments.tools.perceive", "look at the bin with the hand camera and estimate the object's pose"),
     "bench-perception": ("ncgrasp.experiments.bench.perception", "accuracy and speed of the hand camera's pose estimates"),
     "table2": ("ncgrasp.experiments.paper.table2", "Monte Carlo bin-picking campaign reproducing Table II"),
+    "sweep": ("ncgrasp.experiments.paper.sweep", "Table II campaigns at several values of one or two scenario keys (1-D/2-D sweep)"),
     "bench-campaign": ("ncgrasp.experiments.bench.campaign", "benchmark campaign throughput with 1 and 2 workers (parallel efficiency)"),
     "diagnose-ik": ("ncgrasp.experiments.tools.diagnose_ik", "why a trial's grasp candidates have no IK solution (per candidate)"),
     "docs-sync": ("ncgrasp.experiments.tools.docs_sync", "copy results Markdown files into docs/results pages between their markers"),
