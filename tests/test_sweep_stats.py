@@ -163,3 +163,24 @@ def test_report_sign_change_failure_mix_and_auc(report):
     assert auc["auc"] == pytest.approx(5 / 6) and (auc["n_pos"], auc["n_neg"]) == (3, 2)
     assert "not run" in md and set(paths) >= {"sweep.md", "sweep.html", "sweep_success.png", "sweep_difference.png"}
     assert (out / "sweep_success.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_2d_report_heat_maps_and_changes_along_both_axes(tmp_path):
+    """2 × 2 grid: NC − random is -0.3 only at (0.3, 0.4), +0.3 elsewhere; NC's rate is
+    0.4 there and 0.7 elsewhere (from PAIRS_A and its flip)."""
+    plan = plan_sweep(["hand.finger_torque_limit=0.3,0.9", "object.friction=0.4,1.0"], [])
+    flip = [(b, a) for a, b in PAIRS_A]
+    rows = [_point_rows(flip), _point_rows(PAIRS_A), _point_rows(PAIRS_A), _point_rows(PAIRS_A)]
+    cfg = CampaignConfig(objects=("duck",), planners=("nc", "random"), n_trials=10, out=tmp_path)
+    paths = write_sweep_report(tmp_path, plan, cfg, rows)
+    assert {"sweep_heatmap.png", "sweep_difference.png"} <= set(paths)
+    md = (tmp_path / "sweep.md").read_text()
+    assert "| hand.finger_torque_limit \\ object.friction | 0.4 | 1 |\n|:---|---:|---:|\n| 0.3 | 40% | 70% |\n" \
+           "| 0.9 | 70% | 70% |" in md
+    assert ("duck, along hand.finger_torque_limit at object.friction = 0.4: between 0.3 and 0.9 "
+            "(NC behind → NC ahead; zero interpolated at 0.6).") in md
+    assert "duck, along hand.finger_torque_limit at object.friction = 1: no sign change." in md
+    assert ("duck, along object.friction at hand.finger_torque_limit = 0.3: between 0.4 and 1 "
+            "(NC behind → NC ahead; zero interpolated at 0.7).") in md
+    page = (tmp_path / "sweep.html").read_text()
+    assert page.count('<td class="heat"') == 2 * 4 and page.count("data:image/png;base64,") == 2

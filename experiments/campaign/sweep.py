@@ -121,10 +121,13 @@ def _check_out(cfg: SweepConfig, plan: SweepPlan, configs: Sequence[CampaignConf
             raise UsageError(f"{logged[0] / LOG_NAME} already holds results; pass --resume or choose another --out")
 
 
-def run_sweep(cfg: SweepConfig, progress: bool = True) -> SweepRun:
-    """Run (or resume, or only report) every point's campaign, then the sweep report."""
+def run_sweep(cfg: SweepConfig, progress: bool = True,
+              prepared: tuple[SweepPlan, list[CampaignConfig]] | None = None) -> SweepRun:
+    """Run (or resume, or only report) every point's campaign, then the sweep report.
+
+    ``prepared``: what :func:`prepare_sweep` returned for ``cfg`` (else it is called here)."""
     t0 = time.perf_counter()
-    plan, configs = prepare_sweep(cfg)
+    plan, configs = prepared if prepared is not None else prepare_sweep(cfg)
     if not cfg.base.report_only:
         make_output_dir(cfg.base.out)
         write_json(cfg.base.out / MANIFEST, manifest(cfg, plan))

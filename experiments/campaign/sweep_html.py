@@ -28,7 +28,7 @@ color:#1a1a1a;padding:0 1em;line-height:1.4}
 h1{font-size:1.5em}h2{font-size:1.2em;margin-top:1.8em;border-bottom:1px solid #ddd}
 table{border-collapse:collapse;margin:.6em 0;font-size:.86em}
 th,td{border:1px solid #d0d0d0;padding:.25em .5em;text-align:right;vertical-align:top}
-th{background:#f3f3f3}td:first-child,th:first-child{text-align:left}.muted{color:#555;font-size:.9em}
+th{background:#f3f3f3}td.l,th.l{text-align:left}.muted{color:#555;font-size:.9em}
 img{max-width:100%;height:auto;border:1px solid #eee;margin:.4em 0}td.heat{min-width:3.5em;text-align:center}
 """
 
@@ -39,11 +39,14 @@ def e(x: Any) -> str:
     return html.escape(str(x), quote=True)
 
 
-def table(header: Sequence[str], rows: Sequence[Sequence[str]], raw: bool = False) -> str:
-    """An HTML table of text cells (escaped; ``raw``: cells are HTML already)."""
+def table(header: Sequence[str], rows: Sequence[Sequence[str]], raw: bool = False, left: int = 1) -> str:
+    """An HTML table of text cells (escaped; ``raw``: cells are HTML already); the first ``left``
+    columns are text (left-aligned), the others numbers."""
     cell = (lambda x: x) if raw else e
-    head = "".join(f"<th>{e(h)}</th>" for h in header)
-    body = "".join("<tr>" + "".join(f"<td>{cell(c)}</td>" for c in r) + "</tr>" for r in rows)
+    cls = lambda i: ' class="l"' if i < left else ""  # noqa: E731
+    head = "".join(f"<th{cls(i)}>{e(h)}</th>" for i, h in enumerate(header))
+    body = "".join("<tr>" + "".join(f"<td{cls(i)}>{cell(c)}</td>" for i, c in enumerate(r)) + "</tr>"
+                   for r in rows)
     return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
@@ -59,7 +62,7 @@ def _points(summary: Mapping[str, Any]) -> str:
         link = f'<a href="{e(point_href(p["name"]))}">{e(p["name"])}/report.html</a>' if run else "not run"
         rows.append([e(point_label(p)), "<br>".join(f"<code>{e(o)}</code>" for o in p["overrides"]),
                      e(p["summary"]["n_rows"]) if run else "–", link])
-    return table(["point", "overrides", "trials", "report"], rows, raw=True)
+    return table(["point", "overrides", "trials", "report"], rows, raw=True, left=2)
 
 
 def _heat_color(rate: float | None) -> str:
@@ -90,7 +93,7 @@ def sweep_page(summary: Mapping[str, Any], plan: SweepPlan, cfg, plots: Sequence
     """The page's HTML text."""
     title = "Sweep: Table II over " + " × ".join(a["key"] for a in summary["axes"])
     parts = [f"<h1>{e(title)}</h1>", f"<p>{e(intro_text(summary, cfg))}</p>",
-             "<h2>Coupling rules</h2>", table(*coupling_table(plan)), "<h2>Points</h2>", _points(summary),
+             "<h2>Coupling rules</h2>", table(*coupling_table(plan), left=4), "<h2>Points</h2>", _points(summary),
              "<h2>Success against the varied value</h2>", f'<p class="muted">{e(SUCCESS_LEGEND)}</p>',
              "<h3>Total success</h3>", table(*success_table(summary, "total_success")),
              "<h3>Success without sliding</h3>", table(*success_table(summary, "success_no_sliding"))]
@@ -98,11 +101,11 @@ def sweep_page(summary: Mapping[str, Any], plan: SweepPlan, cfg, plots: Sequence
         parts.append(_heatmaps(summary))
     if summary["sign_changes"]:
         parts += [f"<h2>NC − {e(summary['baseline'])} (paired by seed)</h2>", f'<p class="muted">{e(PAIRED_LEGEND)}</p>',
-                  table(*paired_table(summary)), "<h3>Sign changes</h3><ul>",
+                  table(*paired_table(summary), left=2), "<h3>Sign changes</h3><ul>",
                   *(f"<li>{e(change_text(c))}</li>" for c in summary["sign_changes"]), "</ul>"]
-    parts += ["<h2>Failure mix</h2>", f'<p class="muted">{e(FAILURE_LEGEND)}</p>', table(*failure_table(summary)),
+    parts += ["<h2>Failure mix</h2>", f'<p class="muted">{e(FAILURE_LEGEND)}</p>', table(*failure_table(summary), left=2),
               "<h2>Does the metric predict success? (ROC AUC per point)</h2>", f'<p class="muted">{e(AUC_LEGEND)}</p>',
-              table(*auc_table(summary)), "<h2>Plots</h2>", *(_img(p) for p in plots)]
+              table(*auc_table(summary), left=2), "<h2>Plots</h2>", *(_img(p) for p in plots)]
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
             f"<title>{e(title)}</title><style>{_CSS}</style></head><body>" + "\n".join(parts)
             + f"<script>{_JS}</script></body></html>\n")

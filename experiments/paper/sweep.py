@@ -51,13 +51,14 @@ def _base_config(args: argparse.Namespace) -> CampaignConfig:
 
 def run(args: argparse.Namespace) -> int:
     cfg = SweepConfig(_base_config(args), tuple(args.vary))
-    plan, _ = prepare_sweep(cfg)  # every refusal before anything is created or printed
+    prepared = prepare_sweep(cfg)  # every refusal before anything is created or printed
+    plan = prepared[0]
     print(f"sweep: {len(plan.points)} point(s): " + "; ".join(p.name for p in plan.points))
     for c in plan.couplings:
         print(f"sweep: coupled: {c.statement()}")
     if not plan.couplings:
         print("sweep: coupled: none (no varied key has a coupled key)")
-    res = run_sweep(cfg, progress=not args.no_progress)
+    res = run_sweep(cfg, progress=not args.no_progress, prepared=prepared)
     n = sum(len(r.rows) for r in res.runs if r is not None)
     new = sum(r.new_rows for r in res.runs if r is not None)
     names = ", ".join(str(res.outputs[k]) for k in ("sweep.md", "sweep.html") if k in res.outputs)
