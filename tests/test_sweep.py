@@ -233,3 +233,12 @@ def test_sweep_html_in_headless_chromium(reference):
     assert all(t.is_file() for t in targets)
     img = image_stats(rep.screenshot)
     assert img.std() > 0.05 and len(np.unique((img * 255).astype(np.uint8).reshape(-1, 3), axis=0)) > 50
+
+
+def test_unreachable_dask_scheduler_refused_before_anything_is_created(tmp_path, capsys):
+    pytest.importorskip("distributed", reason="the cluster extra (dask[distributed]) is not installed")
+    out = tmp_path / "o"
+    assert main(["sweep", *VARY, *COMMON, "--executor", "dask", "--scheduler", "tcp://127.0.0.1:9",
+                 "--connect-timeout", "1", "--out", str(out)]) == 2
+    assert "cannot reach Dask scheduler" in capsys.readouterr().err
+    assert not out.exists()
