@@ -41,6 +41,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "trial": ("ncgrasp.experiments.tools.trial", "run one bin-picking trial in the Drake station"),
     "bench-trial": ("ncgrasp.experiments.bench.trial", "benchmark full trials: wall time and real-time factor per plant config"),
     "bench-tactile": ("ncgrasp.experiments.bench.tactile", "benchmark the tactile sensor against its per-face reference, side by side"),
+    "bench-profile": ("ncgrasp.experiments.bench.profile", "profile one trial or hold-test grasp under a CPU clock, CPU ranked by station part"),
     "perceive": ("ncgrasp.experiments.tools.perceive", "look at the bin with the hand camera and estimate the object's pose"),
     "bench-perception": ("ncgrasp.experiments.bench.perception", "accuracy and speed of the hand camera's pose estimates"),
     "table2": ("ncgrasp.experiments.paper.table2", "Monte Carlo bin-picking campaign reproducing Table II"),

@@ -53,7 +53,7 @@ from ncgrasp import models
 import ncgrasp.models.objects
 from ncgrasp.models.hand_names import FLANGES, HAND_JOINTS, NUM_FINGERS, NUM_FLANGES
 from ncgrasp.station.timeline import SettleDamper
-from ncgrasp.station.closing.driver import GuardedHandDriver, GuardedParams
+from ncgrasp.station.closing.driver import CONTROL_RATE_HZ, GuardedHandDriver, GuardedParams
 from ncgrasp.station.drivers import actuator_selection
 from ncgrasp.station.perception.camera import CAMERA_PORTS, add_camera
 from ncgrasp.station.scenario import Scenario
@@ -219,7 +219,7 @@ def MakeStation(scenario: Scenario, meshcat: Meshcat | None = None):
     _ApplyActuationSum(st, gravity_u, hand_u)
     # sensors
     _ApplyJointSensors(st)
-    _ApplyTactileSensor(st, hand_driver)
+    _ApplyTactileSensor(st, hand_driver, scenario)
     object_velocity = _ApplyObjectSensors(st)
     # the object's settling aid and the pass-through ports
     _ApplySettleDamper(st, object_velocity)
@@ -339,10 +339,11 @@ def add_hand_drive(builder, plant, hand, scenario: Scenario):
     if list(hand_q) != sorted(expected) or n_h != len(HAND_JOINTS):
         raise RuntimeError("hand joints are not the documented finger{i}_joint{j} set")
     joints = [plant.GetJointByName(n, hand) for n in HAND_JOINTS]
+    reference = scenario.hand.systems == "reference"   # the pre-issue-25 driver, at the plant's step
     params = GuardedParams.from_scenario(
         scenario.hand, NUM_FINGERS, NUM_FLANGES, [j.position_upper_limits()[0] for j in joints],
-        [j.default_damping() for j in joints], scenario.plant.time_step)
-    hand_driver = builder.AddNamedSystem("hand_driver", GuardedHandDriver(params))
+        [j.default_damping() for j in joints], scenario.plant.time_step if reference else 1.0 / CONTROL_RATE_HZ)
+    hand_driver = builder.AddNamedSystem("hand_driver", GuardedHandDriver(params, reference=reference))
     # reorder: driver works in HAND_JOINTS order
     perm_q = [list(hand_q).index(i) for i in expected]
     perm_v = [list(hand_v).index(j.velocity_start()) for j in joints]
@@ -389,20 +390,25 @@ def _ApplyJointSensors(st: _Station) -> None:
         builder.ExportOutput(sel.get_output_port(), name)
 
 
-def _ApplyTactileSensor(st: _Station, hand_driver) -> None:
+def _ApplyTactileSensor(st: _Station, hand_driver, scenario: Scenario) -> None:
     """Per-flange contact forces (``tactile_normal`` / ``tactile_tangential``), also
     feeding the hand driver."""
-    tactile = add_tactile_sensor(st.builder, st.plant, st.scene_graph, st.hand, hand_driver)
+    tactile = add_tactile_sensor(st.builder, st.plant, st.scene_graph, st.hand, hand_driver,
+                                 reference=scenario.hand.systems == "reference")
     st.builder.ExportOutput(tactile.GetOutputPort("tactile_normal"), "tactile_normal")
     st.builder.ExportOutput(tactile.GetOutputPort("tactile_tangential"), "tactile_tangential")
 
 
-def add_tactile_sensor(builder, plant, scene_graph, hand, hand_driver=None):
+def add_tactile_sensor(builder, plant, scene_graph, hand, hand_driver=None, reference: bool = False):
     """Add the per-flange tactile sensor (``tactile``, :data:`FLANGES` order) on the plant's
     contact results; with ``hand_driver`` (from :func:`add_hand_drive`) its normal forces
-    feed the driver's ``tactile_normal`` input. -> the sensor."""
+    feed the driver's ``tactile_normal`` input; ``reference``: the per-face reference loop
+    (``scenario.hand.systems == "reference"``). -> the sensor."""
     flange_bodies = [plant.GetBodyByName(f, hand).index() for f in FLANGES]
-    tactile = builder.AddNamedSystem("tactile", TactileSensor(plant, flange_bodies, scene_graph.model_inspector()))
+    # pass `reference` only when set: bench-tactile substitutes a partial(reference=True) here
+    kwargs = {"reference": True} if reference else {}
+    tactile = builder.AddNamedSystem("tactile", TactileSensor(plant, flange_bodies, scene_graph.model_inspector(),
+                                                              **kwargs))
     builder.Connect(plant.get_contact_results_output_port(), tactile.get_input_port(0))
     if hand_driver is not None:
         builder.Connect(tactile.GetOutputPort("tactile_normal"), hand_driver.GetInputPort("tactile_normal"))

@@ -171,7 +171,11 @@ class HandSettings:
 
     ``closing`` picks how the hand closes on a grasp: ``pd`` (a soft PD towards
     the planned angles + ``close_overshoot`` for ``close_time``) or ``guarded``
-    (the sensor-guarded closing of ``guarded``).
+    (the sensor-guarded closing of ``guarded``). ``systems`` picks the hand's
+    Python systems: ``fast`` (the vectorised tactile sensor, the driver sampled at
+    its servo rate with held torques) or ``reference`` (the per-face tactile loop
+    and the driver whose torques follow the plant's state on every query, its logic
+    at the plant's step: the pre-issue-25 station, kept to benchmark side by side).
     """
 
     finger_torque_limit: Range
@@ -183,6 +187,7 @@ class HandSettings:
     open_time: float
     closing: Literal["pd", "guarded"]
     guarded: GuardedClosing
+    systems: Literal["fast", "reference"] = "fast"
 
     def __post_init__(self):
         if self.finger_torque_limit.low < 0:

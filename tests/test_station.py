@@ -13,7 +13,7 @@ from pydrake.systems.framework import DiagramBuilder
 from ncgrasp import models
 from ncgrasp.models.hand_names import FLANGES, HAND_JOINTS
 from ncgrasp.station.build import INPUT_PORTS, OUTPUT_PORTS, MakeStation, joint_position_names
-from ncgrasp.station.closing.driver import GuardedHandDriver, GuardedParams
+from ncgrasp.station.closing.driver import CONTROL_RATE_HZ, GuardedHandDriver, GuardedParams
 from ncgrasp.station.scenario import load_scenario
 from ncgrasp.station.sensors import TactileSensor
 
@@ -61,12 +61,20 @@ def test_joint_names_and_sensor_values(station):
 
 def _driver(n_fingers: int, k: int, kp: float, kd: float) -> GuardedHandDriver:
     hand = load_scenario().hand
-    params = GuardedParams.from_scenario(hand, n_fingers, k, [0.8] * (n_fingers * k), [0.2] * (n_fingers * k), 0.002)
+    params = GuardedParams.from_scenario(hand, n_fingers, k, [0.8] * (n_fingers * k), [0.2] * (n_fingers * k),
+                                         1.0 / CONTROL_RATE_HZ)
     return GuardedHandDriver(dataclasses.replace(params, kp=kp, kd=kd))
 
 
+def _sample(drv: GuardedHandDriver, ctx) -> None:
+    """One sample of the driver's servo loop (its periodic discrete update) applied to ``ctx``."""
+    ctx.SetDiscreteState(drv.EvalUniquePeriodicDiscreteUpdate(ctx))
+
+
 def test_hand_driver_clips_at_the_limit():
-    """Position mode (closing_command[0] = 0): tau = clip(kp (q_d - q) + kd (v_d - v), +-limit)."""
+    """Position mode (closing_command[0] = 0): tau = clip(kp (q_d - q) + kd (v_d - v), +-limit),
+    computed at a sample and held (zero before the first sample, unchanged by new inputs until
+    the next)."""
     drv = _driver(1, 2, kp=2.0, kd=0.1)
     ctx = drv.CreateDefaultContext()
     drv.GetInputPort("hand_state").FixValue(ctx, np.zeros(4))
@@ -75,9 +83,22 @@ def test_hand_driver_clips_at_the_limit():
     drv.GetInputPort("tactile_normal").FixValue(ctx, np.zeros(2))
     drv.GetInputPort("closing_command").FixValue(ctx, np.zeros(3))
     out = drv.GetOutputPort("hand_torque")
+    np.testing.assert_allclose(out.Eval(ctx), [0.0, 0.0])
+    _sample(drv, ctx)
     np.testing.assert_allclose(out.Eval(ctx), [0.3, 0.02])
     drv.GetInputPort("torque_limit").FixValue(ctx, np.array([0.0, 0.0]))
+    np.testing.assert_allclose(out.Eval(ctx), [0.3, 0.02])   # held until the next sample
+    _sample(drv, ctx)
     np.testing.assert_allclose(out.Eval(ctx), [0.0, 0.0])
+
+
+def test_hand_driver_samples_at_its_control_rate():
+    """The driver's one periodic update runs at CONTROL_RATE_HZ, whatever the plant's step."""
+    drv = _driver(1, 2, kp=2.0, kd=0.1)
+    timing = drv.GetUniquePeriodicDiscreteUpdateAttribute()
+    assert timing is not None
+    assert timing.period_sec() == pytest.approx(1.0 / CONTROL_RATE_HZ)
+    assert timing.offset_sec() == 0.0
 
 
 def _squeeze(limit: float) -> float:

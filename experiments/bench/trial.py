@@ -1,20 +1,29 @@
 """``ncgrasp bench-trial``: wall time and real-time factor of full trials, per plant configuration.
 
 Runs the same fixed seeds under each configuration side by side in one
-process (each configuration builds its diagram once, outside the timing, as a
-campaign worker does) and prints, per configuration: mean wall time per trial,
-mean simulated time, the real-time factor (simulated time / wall time spent in
-the simulator, and over the whole trial), and whether the outcomes equal those
-of the first (reference) configuration.
+process, interleaved (seed by seed, the configurations' order rotating, so all
+see the same machine load; each configuration builds its diagram once, outside
+the timing, as a campaign worker does) and prints, per configuration: mean wall
+and CPU time per trial, mean simulated time, the real-time factor (simulated
+time / wall time spent in the simulator, over the whole trial, and simulated
+time / the trial's CPU time, which the load of other processes does not
+change), and whether the outcomes equal those of the first configuration.
+
+``--reference`` adds, for every configuration, its twin with the hand's
+reference Python systems (``hand.systems=reference``: the per-face tactile loop
+and the per-query driver of before issue 25) and prints the reference / fast
+ratios of CPU per trial and of RTF.
 
 Example
 -------
 ncgrasp bench-trial --object box --planner random --seeds 0,1,2 \\
     --set object.drop_orientation=upright --set selection.max_approach_z=-0.9
+ncgrasp bench-trial --object duck --planner nc --seeds 2,4,5 --configs hydro_4ms --reference
 """
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 
@@ -36,6 +45,8 @@ CONFIGS = {
 }
 #: the configurations run without --configs
 DEFAULT_CONFIGS = ("hydro_2ms", "hydro_4ms", "hydro_5ms", "point_4ms")
+#: suffix and override of a configuration's twin with the hand's reference Python systems
+REF_SUFFIX, REF_OVERRIDE = "/ref", "hand.systems=reference"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -46,13 +57,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"comma-separated subset of {', '.join(CONFIGS)}")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="scenario override applied to every configuration (repeatable)")
+    parser.add_argument("--reference", action="store_true",
+                        help="also run every configuration with hand.systems=reference (the pre-issue-25 "
+                             "tactile sensor and driver) and print the CPU and RTF ratios")
     parser.add_argument("--out", default="results/bench-trial", metavar="DIR",
                         help="output directory: bench-trial.md (default results/bench-trial)")
 
 
 #: the legend of both tables
 _LEGEND = ("wall s = total: database + planning + simulation; RTF = simulated s / wall s; "
-           "full = the trial executed a grasp and ran to the release")
+           "RTF CPU = simulated s / the trial's CPU s; full = the trial executed a grasp and ran to the release")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -62,17 +76,44 @@ def run(args: argparse.Namespace) -> int:
     if unknown or not names:
         raise UsageError(f"unknown or empty --configs {unknown or names}; choose from {', '.join(CONFIGS)}")
     out = check_output_dir(args.out)  # created when the results are written
+    if args.reference:
+        names = [m for n in names for m in (n, n + REF_SUFFIX)]
+    load0 = os.getloadavg()[0]
     rows = _measure(names, _scenarios(args, names), seeds)
-    print(f"object={args.object} planner={args.planner} seeds={seeds} overrides={args.overrides}")
-    print(f"{'config':<10} {'build s':>7} {'wall/trial s':>12} {'max s':>6} {'sim s':>6} "
-          f"{'RTF sim':>7} {'RTF trial':>9}  same-as-ref  outcomes")
-    for name, build, w, wmax, s, rtf_sim, rtf_all, outcomes, same, _ in rows:
-        print(f"{name:<10} {build:7.2f} {w:12.2f} {wmax:6.2f} {s:6.2f} {rtf_sim:7.2f} {rtf_all:9.2f}  "
-              f"{str(same):<11}  {' '.join(outcomes)}")
+    print(f"object={args.object} planner={args.planner} seeds={seeds} overrides={args.overrides} "
+          f"load average {load0:.1f} at start, {os.getloadavg()[0]:.1f} at end ({os.cpu_count()} cores)")
+    print(f"{'config':<14} {'build s':>7} {'wall/trial s':>12} {'max s':>6} {'CPU/trial s':>11} {'sim s':>6} "
+          f"{'RTF sim':>7} {'RTF trial':>9} {'RTF CPU':>7}  same-as-first  outcomes")
+    for name, build, w, wmax, s, rtf_sim, rtf_all, outcomes, same, results, cpu in rows:
+        print(f"{name:<14} {build:7.2f} {w:12.2f} {wmax:6.2f} {statistics.mean(cpu):11.2f} {s:6.2f} {rtf_sim:7.2f} "
+              f"{rtf_all:9.2f} {sum(r.sim_time for r in results) / max(sum(cpu), 1e-9):7.2f}  "
+              f"{str(same):<13}  {' '.join(outcomes)}")
+    ratios = _reference_ratios(rows) if args.reference else []
+    for line in ratios:
+        print(line)
     print(f"per trial ({_LEGEND}):")
     per_trial = _per_trial(rows, seeds)
-    write_results(out, "bench-trial", _markdown(args, seeds, rows, per_trial))
+    write_results(out, "bench-trial", _markdown(args, seeds, rows, per_trial, ratios))
     return 0
+
+
+def _reference_ratios(rows: list[tuple]) -> list[str]:
+    """One line per configuration with a reference twin: reference / fast ratios of the CPU per
+    trial and of the simulator's CPU-based RTF, and whether their outcomes agree seed by seed."""
+    by_name = {r[0]: r for r in rows}
+    lines = []
+    for name, row in by_name.items():
+        ref = by_name.get(name + REF_SUFFIX)
+        if ref is None:
+            continue
+        cpu_f, cpu_r = sum(row[10]), sum(ref[10])
+        sim_f, sim_r = (sum(r.sim_time for r in x[9]) for x in (row, ref))
+        same = [a == b for a, b in zip(row[7], ref[7])]
+        lines.append(f"{name}: CPU per trial reference {cpu_r / len(ref[10]):.2f} s vs fast "
+                     f"{cpu_f / len(row[10]):.2f} s = {cpu_r / max(cpu_f, 1e-9):.2f}x; RTF CPU fast "
+                     f"{sim_f / max(cpu_f, 1e-9):.2f} vs reference {sim_r / max(cpu_r, 1e-9):.2f}; "
+                     f"outcomes equal in {sum(same)} of {len(same)} seeds")
+    return lines
 
 
 def _scenarios(args: argparse.Namespace, names: list[str]) -> dict:
@@ -80,8 +121,10 @@ def _scenarios(args: argparse.Namespace, names: list[str]) -> dict:
     base = [f"object_name={args.object}", f"planner={args.planner}", *args.overrides]
     scenarios = {}
     for name in names:
+        plain = name[:-len(REF_SUFFIX)] if name.endswith(REF_SUFFIX) else name
+        extra = [REF_OVERRIDE] if plain != name else []
         try:
-            scenarios[name] = load_scenario(None, base + CONFIGS[name])
+            scenarios[name] = load_scenario(None, base + CONFIGS[plain] + extra)
         except ScenarioError as exc:
             raise UsageError(str(exc)) from None
     return scenarios
@@ -89,53 +132,66 @@ def _scenarios(args: argparse.Namespace, names: list[str]) -> dict:
 
 def _measure(names: list[str], scenarios: dict, seeds: list[int]) -> list[tuple]:
     """Per configuration name: (name, build s, mean and max wall s per trial, mean simulated s, RTF of the
-    simulator and of the whole trial, outcomes, outcomes equal to the first configuration's, results)."""
-    rows = []
-    reference = None
+    simulator and of the whole trial, outcomes, outcomes equal to the first configuration's, results,
+    CPU s per trial). The seeds run one by one, every configuration in turn (the order rotating)."""
+    build = {}
     for name in names:
-        scenario = scenarios[name]
         t0 = time.perf_counter()
-        get_rig(scenario)
-        build = time.perf_counter() - t0
-        results = [run_trial(scenario, seed) for seed in seeds]
-        outcomes = [r.outcome.value for r in results]
-        wall = [r.wall["total"] for r in results]
-        sim = [r.sim_time for r in results]
-        sim_wall = [r.wall.get("simulate", 0.0) for r in results]
-        if reference is None:
-            reference = outcomes
-        rows.append((name, build, statistics.mean(wall), max(wall), statistics.mean(sim),
+        get_rig(scenarios[name])
+        build[name] = time.perf_counter() - t0
+    results = {name: [] for name in names}
+    cpu = {name: [] for name in names}
+    for i, seed in enumerate(seeds):
+        for name in names[i % len(names):] + names[:i % len(names)]:
+            c0 = time.process_time()
+            results[name].append(run_trial(scenarios[name], seed))
+            cpu[name].append(time.process_time() - c0)
+    rows = []
+    reference = [r.outcome.value for r in results[names[0]]]
+    for name in names:
+        res = results[name]
+        outcomes = [r.outcome.value for r in res]
+        wall = [r.wall["total"] for r in res]
+        sim = [r.sim_time for r in res]
+        sim_wall = [r.wall.get("simulate", 0.0) for r in res]
+        rows.append((name, build[name], statistics.mean(wall), max(wall), statistics.mean(sim),
                      sum(sim) / max(sum(sim_wall), 1e-9), sum(sim) / max(sum(wall), 1e-9),
-                     outcomes, outcomes == reference, results))
+                     outcomes, outcomes == reference, res, cpu[name]))
     return rows
 
 
 def _per_trial(rows: list[tuple], seeds: list[int]) -> list[list]:
     """Print and return one row per configuration and seed."""
     per_trial = []
-    for name, *_, results in rows:
-        for seed, r in zip(seeds, results):
+    for name, *_, results, cpu in rows:
+        for seed, r, c in zip(seeds, results, cpu):
             full = r.outcome.value not in ("fail_motion_planning", "error")
             print(f"  {name:<10} seed {seed:<10d} {r.outcome.value:<21} {'full' if full else 'no plan':<7} "
                   f"sim {r.sim_time:6.2f} s  wall {r.wall['total']:6.2f} s (planning {r.wall.get('planning', 0.0):5.2f} s, "
                   f"perception {sum(r.wall.get('perception_' + k, 0.0) for k in ('render', 'noise_and_cloud', 'registration')):4.2f} s)"
-                  f"  RTF {r.sim_time / max(r.wall['total'], 1e-9):5.2f}")
+                  f"  CPU {c:6.2f} s  RTF {r.sim_time / max(r.wall['total'], 1e-9):5.2f}")
             per_trial.append([name, seed, r.outcome.value, "full" if full else "no plan", f"{r.sim_time:.2f}",
-                              f"{r.wall['total']:.2f}", f"{r.wall.get('planning', 0.0):.2f}",
+                              f"{r.wall['total']:.2f}", f"{c:.2f}", f"{r.wall.get('planning', 0.0):.2f}",
                               f"{r.sim_time / max(r.wall['total'], 1e-9):.2f}"])
     return per_trial
 
 
-def _markdown(args: argparse.Namespace, seeds: list[int], rows: list[tuple], per_trial: list[list]) -> str:
+def _markdown(args: argparse.Namespace, seeds: list[int], rows: list[tuple], per_trial: list[list],
+              ratios: list[str]) -> str:
     md = (f"object {args.object}, planner {args.planner}, seeds {', '.join(map(str, seeds))}, "
           f"overrides {' '.join(args.overrides) or 'none'}\n\n")
-    md += markdown_table(["config", "build s", "wall/trial s", "max s", "sim s", "RTF sim", "RTF trial",
-                          "same as ref", "outcomes"],
-                         [[name, f"{build:.2f}", f"{w:.2f}", f"{wmax:.2f}", f"{s:.2f}", f"{rtf_sim:.2f}",
-                           f"{rtf_all:.2f}", str(same), " ".join(outcomes)]
-                          for name, build, w, wmax, s, rtf_sim, rtf_all, outcomes, same, _ in rows],
-                         align=["l"] + ["r"] * 6 + ["l", "l"])
-    md += "\nPer trial:\n\n" + markdown_table(["config", "seed", "outcome", "run", "sim s", "wall s", "planning s",
-                                                "RTF"], per_trial, align=["l", "r", "l", "l"] + ["r"] * 4)
+    md += markdown_table(["config", "build s", "wall/trial s", "max s", "CPU/trial s", "sim s", "RTF sim",
+                          "RTF trial", "RTF CPU", "same as first", "outcomes"],
+                         [[name, f"{build:.2f}", f"{w:.2f}", f"{wmax:.2f}", f"{statistics.mean(cpu):.2f}", f"{s:.2f}",
+                           f"{rtf_sim:.2f}", f"{rtf_all:.2f}",
+                           f"{sum(r.sim_time for r in results) / max(sum(cpu), 1e-9):.2f}", str(same),
+                           " ".join(outcomes)]
+                          for name, build, w, wmax, s, rtf_sim, rtf_all, outcomes, same, results, cpu in rows],
+                         align=["l"] + ["r"] * 8 + ["l", "l"])
+    if ratios:
+        md += "\nReference (hand.systems=reference) vs fast: " + "; ".join(ratios) + ".\n"
+    md += "\nPer trial:\n\n" + markdown_table(["config", "seed", "outcome", "run", "sim s", "wall s", "CPU s",
+                                                "planning s", "RTF"], per_trial,
+                                               align=["l", "r", "l", "l"] + ["r"] * 5)
     md += "\n" + _LEGEND[0].upper() + _LEGEND[1:] + ".\n"
     return md

@@ -29,19 +29,36 @@ Tracking and holding use the servo's position loop ``track_kp``, ``track_kd``
 plus a feed-forward of the joint's viscous damping times the reference speed;
 every torque is clipped at the ``torque_limit`` input.
 
-State (discrete, in the Context; period = the plant's time step): the mode
-seen last, start time, the time the squeeze started, done flag and time, the
-steadiness reference; per joint ``q0``, latch flag, latched angle, reference
-tactile force and the progress ``phi`` along the closing.
+The driver is a sampled servo loop at :data:`CONTROL_RATE_HZ` (250 Hz, period
+4 ms): one periodic discrete update samples its inputs, advances the closing's
+logic and computes the joint torques, which are held (zero-order hold) until the
+next sample; the outputs read the held values from the Context and run no
+Python. So the plant sees, over each of its steps, the torque computed from the
+previous sample (the one-sample latency of a digital servo), and the logic runs
+once per sample, never once per query. 250 Hz: a host loop over the servos' bus
+reading 9 positions and 9 tactile values and writing 9 torques runs at a few
+hundred Hz; it equals the station's default 4 ms plant step, so every plant step
+sees one fresh command (a faster loop would need a smaller plant step to be seen
+at all, a slower one would add latency); with ``track_kp`` on the joints'
+reflected inertia (3.4e-3 kg m^2) the tracking loop's natural frequency is
+~54 rad/s, 0.22 rad per sample: well inside the sampled loop's stability range.
+
+State (discrete, in the Context): the mode seen last, start time, the time the
+squeeze started, done flag and time, the steadiness reference; per joint
+``q0``, latch flag, latched angle, reference tactile force and the progress
+``phi`` along the closing; and the held outputs (torques, status).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.framework import LeafSystem
 
-__all__ = ["GuardedParams", "GuardedHandDriver", "STATUS_FIELDS"]
+__all__ = ["GuardedParams", "GuardedHandDriver", "STATUS_FIELDS", "CONTROL_RATE_HZ"]
+
+#: Hz, the servo loop's sampling rate (see the module docstring)
+CONTROL_RATE_HZ = 250.0
 
 #: entries of the ``closing_status`` output
 STATUS_FIELDS = ("phase", "done", "t_done", "fingers_touched")
@@ -63,7 +80,7 @@ class GuardedParams:
     ``kp``, ``kd`` are the position-mode gains; the rest mirror
     ``ncgrasp.station.scenario.GuardedClosing`` plus the hand's layout, the joints'
     upper limits and viscous damping (HAND order), the closing overshoot and the
-    update period.
+    servo loop's sampling period (s; the station uses ``1 / CONTROL_RATE_HZ``).
     """
 
     n_fingers: int
@@ -103,6 +120,10 @@ class GuardedParams:
 class GuardedHandDriver(LeafSystem):
     """Position PD or sensor-guarded closing of the hand (see the module docstring).
 
+    ``reference=True`` builds the pre-issue-25 driver (kept to benchmark side by side):
+    the logic at each update (the station used the plant's step as its period), the
+    torques and status computed from the live inputs on every query of the outputs.
+
     Ports
     -----
     inputs ``hand_state`` (2n: q then v, HAND order), ``hand_desired_state`` (2n),
@@ -111,7 +132,7 @@ class GuardedHandDriver(LeafSystem):
     outputs ``hand_torque`` (n, N m), ``closing_status`` (:data:`STATUS_FIELDS`).
     """
 
-    def __init__(self, params: GuardedParams):
+    def __init__(self, params: GuardedParams, reference: bool = False):
         super().__init__()
         p = params
         if p.kp <= 0 or p.kd < 0 or p.track_kp <= 0 or p.period <= 0:
@@ -122,17 +143,27 @@ class GuardedHandDriver(LeafSystem):
         n = p.n
         self._upper = np.asarray(p.upper)
         self._damping = np.asarray(p.damping)
-        self._i_state = self.DeclareVectorInputPort("hand_state", 2 * n).get_index()
-        self._i_des = self.DeclareVectorInputPort("hand_desired_state", 2 * n).get_index()
-        self._i_lim = self.DeclareVectorInputPort("torque_limit", n).get_index()
-        self._i_tac = self.DeclareVectorInputPort("tactile_normal", n).get_index()
-        self._i_cmd = self.DeclareVectorInputPort("closing_command", 1 + n).get_index()
+        self._in_state = self.DeclareVectorInputPort("hand_state", 2 * n)
+        self._in_des = self.DeclareVectorInputPort("hand_desired_state", 2 * n)
+        self._in_lim = self.DeclareVectorInputPort("torque_limit", n)
+        self._in_tac = self.DeclareVectorInputPort("tactile_normal", n)
+        self._in_cmd = self.DeclareVectorInputPort("closing_command", 1 + n)
         x0 = np.zeros(_N_SCALARS + _N_BLOCKS * n)
         x0[_T_ALL] = -1.0
         self._x = self.DeclareDiscreteState(x0)
-        self.DeclarePeriodicDiscreteUpdateEvent(p.period, 0.0, self._update)
-        self.DeclareVectorOutputPort("hand_torque", n, self._calc_torque)
-        self.DeclareVectorOutputPort("closing_status", len(STATUS_FIELDS), self._calc_status)
+        self.reference = bool(reference)
+        if self.reference:
+            # the pre-issue-25 driver: logic per update, outputs from the live inputs per query
+            self.DeclarePeriodicDiscreteUpdateEvent(p.period, 0.0, self._update_logic)
+            self.DeclareVectorOutputPort("hand_torque", n, self._calc_torque)
+            self.DeclareVectorOutputPort("closing_status", len(STATUS_FIELDS), self._calc_status)
+        else:
+            # the held outputs of the last sample (zero torque and position mode before the first)
+            self._tau = self.DeclareDiscreteState(np.zeros(n))
+            self._status = self.DeclareDiscreteState(np.zeros(len(STATUS_FIELDS)))
+            self.DeclarePeriodicDiscreteUpdateEvent(p.period, 0.0, self._update)
+            self.DeclareStateOutputPort("hand_torque", self._tau)
+            self.DeclareStateOutputPort("closing_status", self._status)
         # joint k of finger i is guarded by flanges k.. of finger i
         K = p.joints_per_finger
         self._guard = np.zeros((n, n), dtype=bool)
@@ -170,15 +201,45 @@ class GuardedHandDriver(LeafSystem):
 
     # ---------------------------------------------------------------- update
     def _update(self, context, discrete_state):
-        p = self._p
-        n = p.n
+        """One sample of the servo loop: inputs, the closing's logic, the held torques and status."""
         t = context.get_time()
         x = np.array(context.get_discrete_state(self._x).get_value())
-        cmd = self.get_input_port(self._i_cmd).Eval(context)
-        q = self.get_input_port(self._i_state).Eval(context)[:n]
+        cmd = self._in_cmd.Eval(context)
+        state = self._in_state.Eval(context)
+        des = self._in_des.Eval(context)
+        self._advance_logic(context, x, t, cmd, state[:self._p.n], des)
+        limit = np.maximum(self._in_lim.Eval(context), 0.0)
+        discrete_state.get_mutable_vector(self._x).SetFromVector(x)
+        discrete_state.get_mutable_vector(self._tau).SetFromVector(self._torque(x, t, state, des, limit, cmd))
+        discrete_state.get_mutable_vector(self._status).SetFromVector(self._status_of(x, cmd))
+
+    def _update_logic(self, context, discrete_state):
+        """Reference mode's update: the closing's logic only."""
+        x = np.array(context.get_discrete_state(self._x).get_value())
+        self._advance_logic(context, x, context.get_time(), self._in_cmd.Eval(context),
+                            self._in_state.Eval(context)[:self._p.n], self._in_des.Eval(context))
+        discrete_state.get_mutable_vector(self._x).SetFromVector(x)
+
+    def _calc_torque(self, context, output) -> None:
+        """Reference mode: the torques of the live inputs and the last update's logic state."""
+        x = context.get_discrete_state(self._x).get_value()
+        output.SetFromVector(self._torque(x, context.get_time(), self._in_state.Eval(context),
+                                          self._in_des.Eval(context),
+                                          np.maximum(self._in_lim.Eval(context), 0.0), self._in_cmd.Eval(context)))
+
+    def _calc_status(self, context, output) -> None:
+        """Reference mode: the status of the last update's logic state under the live command."""
+        output.SetFromVector(self._status_of(context.get_discrete_state(self._x).get_value(),
+                                             self._in_cmd.Eval(context)))
+
+    def _advance_logic(self, context, x: np.ndarray, t: float, cmd: np.ndarray, q: np.ndarray,
+                       des: np.ndarray) -> None:
+        """The closing's state machine (modifies ``x`` in place); the tactile input is
+        read only while the guarded closing is commanded."""
+        p = self._p
+        n = p.n
         if cmd[0] <= 0.5:
             x[_ACTIVE] = 0.0
-            discrete_state.get_mutable_vector(self._x).SetFromVector(x)
             return
         if x[_ACTIVE] < 0.5:                          # rising edge: start closing from here
             x[:] = 0.0
@@ -186,8 +247,8 @@ class GuardedHandDriver(LeafSystem):
             self._block(x, _Q0)[:] = q
         latched, q_latch = self._block(x, _LATCHED), self._block(x, _Q_LATCH)
         n_ref, phi = self._block(x, _N_REF), self._block(x, _PHI)
-        q_goal = self.get_input_port(self._i_des).Eval(context)[:n]
-        tactile = self.get_input_port(self._i_tac).Eval(context)
+        q_goal = des[:n]
+        tactile = self._in_tac.Eval(context)
         guarded_touch = self._guard @ (tactile > p.contact_threshold) > 0
         newly = guarded_touch & (latched < 0.5)
         latched[newly] = 1.0
@@ -214,42 +275,38 @@ class GuardedHandDriver(LeafSystem):
                     x[_DONE], x[_T_DONE] = 1.0, t
             if x[_DONE] < 0.5 and t - x[_T0] >= p.timeout - 1e-9:
                 x[_DONE], x[_T_DONE] = 1.0, t
-        discrete_state.get_mutable_vector(self._x).SetFromVector(x)
 
     def _fingers_touching(self, tactile: np.ndarray) -> int:
         K = self._p.joints_per_finger
         touch = tactile > self._p.contact_threshold
         return int(sum(np.any(touch[i * K:(i + 1) * K]) for i in range(self._p.n_fingers)))
 
-    # ---------------------------------------------------------------- outputs
-    def _calc_torque(self, context, output: BasicVector):
+    # ---------------------------------------------------------------- held outputs
+    def _torque(self, x: np.ndarray, t: float, state: np.ndarray, des: np.ndarray, limit: np.ndarray,
+                cmd: np.ndarray) -> np.ndarray:
+        """(n,) N m: the joint torques of the logic state ``x`` at time ``t`` (s) for the
+        sampled hand ``state`` (2n), desired state ``des`` (2n), torque ``limit`` (n) and
+        command ``cmd`` (1 + n)."""
         p = self._p
         n = p.n
-        state = self.get_input_port(self._i_state).Eval(context)
-        des = self.get_input_port(self._i_des).Eval(context)
-        limit = np.maximum(self.get_input_port(self._i_lim).Eval(context), 0.0)
-        cmd = self.get_input_port(self._i_cmd).Eval(context)
-        x = context.get_discrete_state(self._x).get_value()
         q, v = state[:n], state[n:]
         if cmd[0] <= 0.5 or x[_ACTIVE] < 0.5:
             tau = p.kp * (des[:n] - q) + p.kd * (des[n:] - v)
-            output.SetFromVector(np.clip(tau, -limit, limit))
-            return
+            return np.clip(tau, -limit, limit)
         latched, q_latch = self._block(x, _LATCHED), self._block(x, _Q_LATCH)
         q_ref, v_ref, _ = self._reference(x, des[:n])
         track = p.track_kp * (q_ref - q) + p.track_kd * (v_ref - v) + self._damping * v_ref
         scale = 0.0
         if x[_T_ALL] >= 0:
             ramp = max(p.squeeze_ramp, 1e-9)
-            scale = min(max((context.get_time() - x[_T_ALL]) / ramp, 0.0), 1.0)
+            scale = min(max((t - x[_T_ALL]) / ramp, 0.0), 1.0)
         hold_kp = (1.0 - scale) * p.track_kp + scale * p.squeeze_hold_kp
         hold = hold_kp * (q_latch - q) - p.track_kd * v + scale * cmd[1:]
         tau = np.where(latched > 0.5, hold, track)
-        output.SetFromVector(np.clip(tau, -limit, limit))
+        return np.clip(tau, -limit, limit)
 
-    def _calc_status(self, context, output: BasicVector):
-        x = context.get_discrete_state(self._x).get_value()
-        cmd = self.get_input_port(self._i_cmd).Eval(context)
+    def _status_of(self, x: np.ndarray, cmd: np.ndarray) -> list:
+        """The :data:`STATUS_FIELDS` of the logic state ``x`` under command ``cmd``."""
         if cmd[0] <= 0.5 or x[_ACTIVE] < 0.5:
             phase = PHASE_POSITION
         elif x[_DONE] > 0.5:
@@ -261,4 +318,4 @@ class GuardedHandDriver(LeafSystem):
         latched = self._block(x, _LATCHED)
         K = self._p.joints_per_finger
         touched = sum(np.any(latched[i * K:(i + 1) * K] > 0.5) for i in range(self._p.n_fingers))
-        output.SetFromVector([phase, x[_DONE], x[_T_DONE], float(touched)])
+        return [phase, x[_DONE], x[_T_DONE], float(touched)]

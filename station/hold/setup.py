@@ -208,7 +208,8 @@ class HoldLab:
         """The actuation ``hand_u`` into the plant, the tactile sensor, and the command
         source feeding the hand driver."""
         builder.Connect(hand_u, plant.get_actuation_input_port())
-        self.tactile = add_tactile_sensor(builder, plant, scene_graph, hand, driver)
+        self.tactile = add_tactile_sensor(builder, plant, scene_graph, hand, driver,
+                                          reference=self.scenario.hand.systems == "reference")
         default = Timeline(arm=None, arm_hold=np.zeros(_N_LIFTER + _N_ARM), base_q=np.zeros(_N_BASE),
                            hand=[HandStep(0.0, np.zeros(len(HAND_JOINTS)))], torque_limit=0.0)
         self.command = builder.AddNamedSystem("command", CommandSource(

@@ -93,6 +93,7 @@ hand:
     steady_tolerance: 0.05  # N, closing ends when no flange's normal force changes by more than this ...
     steady_time: 0.1        # s, ... for this long after the ramp
     timeout: 3.5            # s, closing ends at the latest this long after it started
+  systems: fast             # the hand's Python systems: fast (vectorised tactile sensor, driver sampled at 250 Hz with held torques) | reference (per-face tactile loop, driver torques on every query: the pre-issue-25 station, for bench-trial's side-by-side runs)
 
 arm:
   kp: 2000.0        # N m/rad, UR5 joint PD stiffness (plant-level, with gravity compensation)

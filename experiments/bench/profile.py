@@ -1,0 +1,172 @@
+"""``ncgrasp bench-profile``: where a trial's (or a hold-test grasp's) CPU goes, ranked.
+
+Runs one full trial (``--trial``) or one hold-test grasp's full protocol
+(``--hold``) with light exclusive timers (``time.process_time``, so the load of
+other processes does not enter; two clock reads per call, unlike cProfile,
+which inflates every Python call) on the station's parts:
+
+- ``drake stepping``: Drake's own ``Simulator.AdvanceTo`` (plant, SAP, geometry,
+  the contact results the sensor reads), without the Python systems it calls back;
+- ``tactile sensor``, ``closing driver``, ``command source`` (the timeline and
+  the settle damper), ``push`` (the hold lab's load): each Python system's own
+  time, without what it reads from another part;
+- ``planning (IK, trajectories)``, ``perception (render, cloud, ICP)``,
+  ``squeeze LP`` (the closing's grasp-force optimisation);
+- ``other python``: the rest of the trial (draws, resets, monitors, checks).
+
+``--cprofile N`` also prints cProfile's N functions of largest own time (a second run).
+
+    ncgrasp bench-profile --trial --object duck --planner nc --seed 2
+    ncgrasp bench-profile --hold --object duck --planner nc --grasp-index 0
+"""
+from __future__ import annotations
+
+import argparse
+import cProfile
+import importlib
+import os
+import pstats
+import time
+
+from ncgrasp.experiments.errors import UsageError, seed_arg
+from ncgrasp.station.scenario import ScenarioError, load_scenario
+
+#: part -> (module, class or None, attribute names) timed as that part; the
+#: order matters only for readability (every wrapper subtracts its callees)
+PARTS = (
+    ("drake stepping", "pydrake.systems.analysis", "Simulator", ("AdvanceTo",)),
+    ("drake stepping", "ncgrasp.station.sensors", "TactileSensor", ("_calc_forces",)),
+    ("tactile sensor", "ncgrasp.station.sensors", None, ("flange_forces", "reference_flange_forces")),
+    ("tactile sensor", "ncgrasp.station.sensors", "TactileSensor", ("_calc_normal", "_calc_tangential")),
+    ("closing driver", "ncgrasp.station.closing.driver", "GuardedHandDriver",
+     ("_update", "_calc_torque", "_calc_status")),
+    ("command source", "ncgrasp.station.timeline", "CommandSource",
+     ("_lifter", "_ur5", "_base", "_hand", "_closing", "_limit", "_damping")),
+    ("command source", "ncgrasp.station.timeline", "SettleDamper", ("_calc",)),
+    ("push", "ncgrasp.station.hold.push", "ObjectPush", ("_calc",)),
+    ("planning (IK, trajectories)", "ncgrasp.station.trial.run", None, ("_plan_pick",)),
+    ("perception (render, cloud, ICP)", "ncgrasp.station.trial.run", None, ("_perceive",)),
+    ("squeeze LP", "ncgrasp.station.closing.command", None, ("planned_squeeze",)),
+)
+
+
+class ExclusiveTimers:
+    """Per part, CPU seconds spent in its wrapped functions minus their wrapped callees."""
+
+    def __init__(self):
+        self.seconds: dict[str, float] = {}
+        self.calls: dict[str, int] = {}
+        self._stack: list[float] = []   # per open call: CPU of its wrapped callees
+
+    def wrap(self, part: str, fn):
+        def timed(*args, **kwargs):
+            self._stack.append(0.0)
+            t0 = time.process_time()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                dt = time.process_time() - t0
+                inner = self._stack.pop()
+                self.seconds[part] = self.seconds.get(part, 0.0) + dt - inner
+                self.calls[part] = self.calls.get(part, 0) + 1
+                if self._stack:
+                    self._stack[-1] += dt
+        return timed
+
+    def install(self) -> None:
+        """Wrap every :data:`PARTS` entry (before the systems are built: they keep bound methods)."""
+        for part, module, cls, names in PARTS:
+            owner = importlib.import_module(module)
+            owner = getattr(owner, cls) if cls else owner
+            for name in names:
+                setattr(owner, name, self.wrap(part, getattr(owner, name)))
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    mode = parser.add_mutually_exclusive_group(required=True)
+    mode.add_argument("--trial", action="store_true", help="profile one full trial")
+    mode.add_argument("--hold", action="store_true", help="profile one hold-test grasp's protocol")
+    parser.add_argument("--object", default="duck")
+    parser.add_argument("--planner", default="nc", choices=("nc", "random"))
+    parser.add_argument("--seed", type=seed_arg, default=2, help="trial seed (--trial; default 2)")
+    parser.add_argument("--grasp-index", type=int, default=0,
+                        help="--hold: which of the lab's selected grasps (top 1 + 1 random; default 0)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    parser.add_argument("--cprofile", type=int, default=0, metavar="N",
+                        help="also print cProfile's N functions of largest own time (a second run)")
+
+
+def run(args: argparse.Namespace) -> int:
+    timers = ExclusiveTimers()
+    timers.install()
+    work, label = _trial_work(args) if args.trial else _hold_work(args)
+    t0 = time.process_time()
+    work()
+    total = time.process_time() - t0
+    shares = dict(timers.seconds)
+    shares["other python"] = total - sum(shares.values())
+    print(f"{label}: CPU {total:.2f} s (load average {os.getloadavg()[0]:.1f})")
+    print(f"{'part':<34} {'CPU s':>7} {'share':>6} {'calls':>7}")
+    for name, sec in sorted(shares.items(), key=lambda kv: -kv[1]):
+        print(f"{name:<34} {sec:7.2f} {100 * sec / max(total, 1e-9):5.1f}% {timers.calls.get(name, ''):>7}")
+    if args.cprofile:
+        profiler = cProfile.Profile(time.process_time)
+        work2, _ = _trial_work(args) if args.trial else _hold_work(args)
+        profiler.runcall(work2)
+        pstats.Stats(profiler).sort_stats("tottime").print_stats(args.cprofile)
+    return 0
+
+
+def _trial_work(args):
+    from ncgrasp.station.trial import run_trial  # noqa: the station is heavy; imported once chosen
+    from ncgrasp.station.trial.rig import get_rig
+
+    scenario = _scenario(args)
+    get_rig(scenario)  # the campaign worker's cached rig: built outside the profile
+    holder = {}
+
+    def work():
+        holder["result"] = run_trial(scenario, args.seed)
+
+    def label():
+        r = holder.get("result")
+        return f"trial {args.object}/{args.planner} seed {args.seed}: {r.outcome.value}, sim {r.sim_time:.2f} s"
+
+    return work, _Lazy(label)
+
+
+def _hold_work(args):
+    from ncgrasp.experiments.labs.cells import cell_database  # noqa: heavy, imported once chosen
+    from ncgrasp.experiments.labs.hold_test import get_lab
+    from ncgrasp.station.hold.protocol import measure_grasp
+    from ncgrasp.station.hold.setup import select_grasps
+
+    scenario = _scenario(args)
+    db = cell_database(scenario)
+    picks = list(select_grasps(db, scenario, 1, 0))
+    if not 0 <= args.grasp_index < len(picks):
+        raise UsageError(f"--grasp-index must be in [0, {len(picks)})")
+    rec = picks[args.grasp_index][2]
+    lab = get_lab(scenario)
+
+    def work():
+        measure_grasp(lab, rec)
+
+    return work, f"hold-test grasp {args.object}/{args.planner} id {int(rec.id)}"
+
+
+class _Lazy:
+    """A label computed when printed (after the work ran)."""
+
+    def __init__(self, fn):
+        self._fn = fn
+
+    def __format__(self, spec):
+        return format(self._fn(), spec)
+
+
+def _scenario(args):
+    try:
+        return load_scenario(None, [f"object_name={args.object}", f"planner={args.planner}", *args.overrides])
+    except ScenarioError as exc:
+        raise UsageError(str(exc)) from None
