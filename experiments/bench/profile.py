@@ -39,7 +39,7 @@ PARTS = (
     ("tactile sensor", "ncgrasp.station.sensors", None, ("flange_forces", "reference_flange_forces")),
     ("tactile sensor", "ncgrasp.station.sensors", "TactileSensor", ("_calc_normal", "_calc_tangential")),
     ("closing driver", "ncgrasp.station.closing.driver", "GuardedHandDriver",
-     ("_update", "_calc_torque", "_calc_status")),
+     ("_update", "_update_logic", "_calc_torque", "_calc_status")),
     ("command source", "ncgrasp.station.timeline", "CommandSource",
      ("_lifter", "_ur5", "_base", "_hand", "_closing", "_limit", "_damping")),
     ("command source", "ncgrasp.station.timeline", "SettleDamper", ("_calc",)),

@@ -203,15 +203,20 @@ class GuardedHandDriver(LeafSystem):
     def _update(self, context, discrete_state):
         """One sample of the servo loop: inputs, the closing's logic, the held torques and status."""
         t = context.get_time()
-        x = np.array(context.get_discrete_state(self._x).get_value())
+        x_old = context.get_discrete_state(self._x).get_value()
+        x = np.array(x_old)
         cmd = self._in_cmd.Eval(context)
         state = self._in_state.Eval(context)
         des = self._in_des.Eval(context)
         self._advance_logic(context, x, t, cmd, state[:self._p.n], des)
         limit = np.maximum(self._in_lim.Eval(context), 0.0)
-        discrete_state.get_mutable_vector(self._x).SetFromVector(x)
         discrete_state.get_mutable_vector(self._tau).SetFromVector(self._torque(x, t, state, des, limit, cmd))
-        discrete_state.get_mutable_vector(self._status).SetFromVector(self._status_of(x, cmd))
+        # `discrete_state` starts as a copy of the current state; the status is a function of the
+        # logic state alone (x[_ACTIVE] is the command's flag after the logic), so an unchanged
+        # logic state (the position mode, a closing between events) needs neither written again
+        if not np.array_equal(x, x_old):
+            discrete_state.get_mutable_vector(self._x).SetFromVector(x)
+            discrete_state.get_mutable_vector(self._status).SetFromVector(self._status_of(x, cmd))
 
     def _update_logic(self, context, discrete_state):
         """Reference mode's update: the closing's logic only."""
