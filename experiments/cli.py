@@ -22,6 +22,7 @@ from typing import Sequence
 
 from ncgrasp.experiments.errors import UsageError
 from ncgrasp.experiments.results_md import set_command_line
+from ncgrasp.models.fileio import NotRegularFileError
 
 #: subcommand -> (module implementing it, one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
@@ -62,7 +63,7 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def _build_parser(only: str | None) -> argparse.ArgumentParser:
+def _build_parser(only: str | None, load_all: bool = False) -> argparse.ArgumentParser:
     parser = OneLineParser(
         prog="ncgrasp",
         description="Negative-curvature grasp quality, planners and a Drake bin-picking station.",
@@ -70,11 +71,18 @@ def _build_parser(only: str | None) -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (module_name, help_text) in SUBCOMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
-        if name == only:
+        if name == only or load_all:
             module = importlib.import_module(module_name)
             module.add_arguments(p)
             p.set_defaults(_module=module)
     return parser
+
+
+def full_parser() -> argparse.ArgumentParser:
+    """The parser with every subcommand's options (imports every subcommand's module, Drake
+    included): what the option-kind registry (:mod:`ncgrasp.experiments.options`) and its
+    tests walk."""
+    return _build_parser(None, load_all=True)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -93,7 +101,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     set_command_line(argv)  # named in the sidecars of the results files
     try:
         return int(args._module.run(args) or 0)
-    except UsageError as exc:
+    except (UsageError, NotRegularFileError) as exc:  # bad input; the one writer's refusal
         print(f"ncgrasp {getattr(args, '_label', args.command)}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

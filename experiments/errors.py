@@ -14,6 +14,7 @@ Rules (docs/reliability.md):
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import tempfile
 from pathlib import Path
@@ -87,7 +88,7 @@ def check_object_names(names):
 
 def _nearest_existing(path: Path) -> Path:
     p = path
-    while not p.exists() and p != p.parent:
+    while not p.exists() and not p.is_symlink() and p != p.parent:
         p = p.parent
     return p
 
@@ -126,10 +127,12 @@ def check_output_file(path, what: str = "--out") -> Path:
     path = Path(path)
     if str(path) == "" or path.name in ("", ".", ".."):
         raise UsageError(f"{what} {str(path)!r} is not a file name")
+    if path.is_symlink():
+        raise UsageError(f"{what} {path} is a symbolic link: the writer replaces only regular files")
     if path.is_dir():
         raise UsageError(f"{what} {path} is a directory, not a file")
     if path.exists() and not path.is_file():
-        raise UsageError(f"{what} {path} exists and is not a regular file")
+        raise UsageError(f"{what} {path} exists and is not a regular file (a device?)")
     _check_ancestors(path.parent, what, path)
     return path
 
@@ -137,10 +140,31 @@ def check_output_file(path, what: str = "--out") -> Path:
 def check_output_dir(path, what: str = "--out") -> Path:
     """Check that ``path`` is (or can become) a writable directory, without creating it."""
     path = Path(path)
+    if str(path) == "":
+        raise UsageError(f"{what}: an empty path")
+    if path.is_symlink() and not path.exists():
+        raise UsageError(f"{what} {path} is a broken symbolic link")
     if path.exists() and not path.is_dir():
         raise UsageError(f"{what} {path} exists and is not a directory")
     _check_ancestors(path, what, path)
     return path
+
+
+def check_output_names(directory, files=(), dirs=(), what: str = "--out") -> None:
+    """Files (``files``) and directories (``dirs``) a command writes inside ``directory``:
+    each must be absent or of the right type (a regular file, not a symbolic link; a
+    directory), checked before the work; raises :class:`UsageError` naming the first bad one."""
+    d = Path(directory)
+    for name in files:
+        p = d / name
+        if p.is_symlink() or (p.exists() and not p.is_file()):
+            kind = "a symbolic link" if p.is_symlink() else "a directory" if p.is_dir() else "not a regular file"
+            raise UsageError(f"{what} {d}: {p} is {kind}; the command writes a regular file there")
+    for name in dirs:
+        p = d / name
+        if p.exists() and not p.is_dir() or p.is_symlink() and not p.exists():
+            raise UsageError(f"{what} {d}: {p} exists and is not a directory; the command writes "
+                             "files inside it")
 
 
 def make_output_dir(path, what: str = "--out") -> Path:
@@ -155,3 +179,47 @@ def make_output_dir(path, what: str = "--out") -> Path:
     except OSError as exc:
         raise UsageError(f"{what}: cannot create {out}: {exc.strerror or exc}") from None
     return out
+
+
+# ---------------------------------------------------------------- inputs
+
+def read_jsonl_rows(path, what: str, keys=(), limit: int = 5) -> list[dict]:
+    """The rows of a JSON Lines file of JSON objects, each holding ``keys``; blank lines skipped.
+
+    Raises
+    ------
+    UsageError
+        One line naming ``what``, the file and its unreadable lines (not readable, not UTF-8,
+        invalid JSON, not an object or missing a key; the first ``limit`` named), or that it
+        holds no row.
+    """
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise UsageError(f"{what}: cannot read {path}: {exc.strerror or exc}") from None
+    rows, bad = [], []
+    for i, raw in enumerate(data.split(b"\n"), start=1):
+        if not raw.strip():
+            continue
+        try:
+            row = json.loads(raw.decode("utf-8"))
+        except UnicodeDecodeError:
+            bad.append((i, "not UTF-8"))
+            continue
+        except json.JSONDecodeError as exc:
+            bad.append((i, f"invalid JSON ({exc.msg})"))
+            continue
+        missing = [k for k in keys if k not in row] if isinstance(row, dict) else None
+        if missing is None:
+            bad.append((i, "not a JSON object"))
+        elif missing:
+            bad.append((i, f"no {', '.join(missing)}"))
+        else:
+            rows.append(row)
+    if bad:
+        shown = "; ".join(f"line {i}: {why}" for i, why in bad[:limit]) + (" ..." if len(bad) > limit else "")
+        raise UsageError(f"{what}: {path} has {len(bad)} unreadable line(s) ({shown})")
+    if not rows:
+        raise UsageError(f"{what}: {path} holds no rows (empty)")
+    return rows

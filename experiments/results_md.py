@@ -119,8 +119,14 @@ def read_sidecar(md: str | Path) -> dict:
         meta = json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ValueError(f"{md}: no sidecar {path.name} (was it written by an ncgrasp results command?)") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: not UTF-8 text (binary?)") from None
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read it ({exc.strerror or exc})") from None
     except json.JSONDecodeError as exc:
         raise ValueError(f"{path}: not JSON ({exc})") from None
+    if not isinstance(meta, dict):
+        raise ValueError(f"{path}: not a JSON object (a results sidecar holds name, command, commit, date)")
     missing = [k for k in ("name", "command", "commit", "date") if not isinstance(meta.get(k), str)]
     if missing:
         raise ValueError(f"{path}: missing or non-string {', '.join(missing)}")

@@ -58,7 +58,7 @@ def test_differing_fields_paths():
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["compare-runs", "nope", "nope2"], "no trials log"),
+    (["compare-runs", "nope", "nope2"], "nope: no such file or directory"),
     (["compare-runs", ".", ".", "--out", "/proc/foo"], "/proc/foo"),
 ])
 def test_bad_inputs_are_one_line_and_status_2(argv, message, tmp_path, capsys, monkeypatch):

@@ -39,26 +39,29 @@ from ncgrasp.experiments.campaign.record import parse_record_spec
 from ncgrasp.experiments.campaign.rows import row_key
 from ncgrasp.experiments.campaign.specs import DEFAULT_OBJECTS, PLANNERS
 from ncgrasp.experiments.campaign.station_adapter import prepare_campaign
-from ncgrasp.experiments.errors import UsageError, check_output_dir, check_output_file, seed_arg
+from ncgrasp.experiments.errors import UsageError, check_output_dir, check_output_file
 from ncgrasp.experiments.paper.table2 import run_campaign
 from ncgrasp.experiments.results_md import markdown_table, write_results
+from ncgrasp.experiments.options import MAX_WORKERS, count_option, list_option, path_option, seed_option
 from ncgrasp.models.fileio import write_json
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--objects", nargs="+", default=list(DEFAULT_OBJECTS))
-    parser.add_argument("--planners", nargs="+", default=list(PLANNERS))
-    parser.add_argument("--trials", type=int, default=2, help="trials per cell (default: 2)")
-    parser.add_argument("--seed", type=seed_arg, default=0)
-    parser.add_argument("--workers", type=int, nargs="+", default=[1, 2],
+    list_option(parser, "--objects", item="object", default=list(DEFAULT_OBJECTS))
+    list_option(parser, "--planners", item="planner", default=list(PLANNERS))
+    count_option(parser, "--trials", low=1, high=1000, default=2, help="trials per cell (default: 2)")
+    seed_option(parser, "--seed", default=0)
+    count_option(parser, "--workers", low=1, high=MAX_WORKERS, nargs="+", default=[1, 2],
                         help="worker counts to compare (default: 1 2)")
     parser.add_argument("--timeout", type=float, default=900.0)
     parser.add_argument("--trial-fn", default=DEFAULT_TRIAL_FN)
     parser.add_argument("--record", default=None, metavar="SPEC",
                         help="record replays in every run (e.g. first:all) and add an unrecorded run "
                              "at the first worker count for the overhead")
-    parser.add_argument("--json", type=Path, default=None, help="also write the numbers here")
-    parser.add_argument("--out", default="results/bench-campaign", metavar="DIR",
+    path_option(parser, "--json", role="output", node="file", holds="json", default=None,
+                help="also write the numbers here")
+    path_option(parser, "--out", role="output", node="dir", holds="reports", default="results/bench-campaign",
+                metavar="DIR",
                         help="output directory: bench-campaign.md (default results/bench-campaign)")
 
 

@@ -26,8 +26,9 @@ import time
 import numpy as np
 import trimesh
 
-from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_dir, seed_arg
+from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_dir
 from ncgrasp.experiments.results_md import markdown_table, write_results
+from ncgrasp.experiments.options import count_option, list_option, path_option, seed_option
 import ncgrasp.models.objects
 from ncgrasp.planning.grasp.database_cache import resolve_object
 from ncgrasp.planning.grasp.mesh_geometry import closest_points
@@ -38,10 +39,11 @@ from ncgrasp.planning.metric.section_batch import section_kappa_one
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--points", type=int, default=60, help="surface points per object")
-    parser.add_argument("--seed", type=seed_arg, default=0)
-    parser.add_argument("--objects", nargs="+", default=ncgrasp.models.objects.paper_names())
-    parser.add_argument("--out", default="results/bench-kappa", metavar="DIR",
+    count_option(parser, "--points", low=1, high=100_000, default=60, help="surface points per object")
+    seed_option(parser, "--seed", default=0)
+    list_option(parser, "--objects", item="object", default=ncgrasp.models.objects.paper_names())
+    path_option(parser, "--out", role="output", node="dir", holds="reports", default="results/bench-kappa",
+                metavar="DIR",
                         help="output directory: bench-kappa.md (default results/bench-kappa)")
 
 

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import importlib.util
 import json
 import statistics
 
@@ -35,6 +36,7 @@ from tqdm import tqdm
 
 from ncgrasp.experiments.errors import UsageError, check_object_names, make_output_dir
 from ncgrasp.experiments.results_md import markdown_table, write_results
+from ncgrasp.experiments.options import list_option, path_option, seeds_option
 from ncgrasp.models.fileio import write_atomic
 from ncgrasp.models.objects import names
 from ncgrasp.station.scenario import ScenarioError, load_scenario, scenario_with
@@ -45,36 +47,44 @@ WITHIN_MM = 5.0
 WITHIN_DEG = 5.0
 
 
-def parse_seeds(text: str) -> list[int]:
-    """``"0-49"``, ``"0,3,7"`` or a mix (``"0-9,20"``) -> sorted unique seeds (>= 0)."""
-    seeds: set[int] = set()
-    try:
-        for part in text.split(","):
-            part = part.strip()
-            if not part:
-                continue
-            if "-" in part:
-                lo, hi = (int(x) for x in part.split("-", 1))
-                if hi < lo:
-                    raise ValueError
-                seeds.update(range(lo, hi + 1))
-            else:
-                seeds.add(int(part))
-    except ValueError:
-        raise UsageError(f"--seeds must look like 0-49 or 0,1,2, got {text!r}") from None
-    if not seeds or min(seeds) < 0:
-        raise UsageError(f"--seeds must name seeds >= 0, got {text!r}")
-    return sorted(seeds)
+#: the most seeds per object (each one is a settled trial and a render: about a second)
+MAX_SEEDS_PER_OBJECT = 1000
+#: registration backend -> (its Python module, the ncgrasp extra that installs it; None: a core dependency)
+BACKEND_EXTRAS = {"small_gicp": ("small_gicp", None), "open3d": ("open3d", "perception-compare")}
+
+
+def check_backend(backend: str, where: str) -> None:
+    """The backend's library must be importable (checked before any work), naming the extra."""
+    module, extra = BACKEND_EXTRAS.get(backend, (backend, None))
+    if importlib.util.find_spec(module) is None:
+        hint = (f"; install the extra: python -m pip install 'ncgrasp[{extra}]'" if extra
+                else "; reinstall ncgrasp")
+        raise UsageError(f"{where} {backend}: the {module} library is not installed{hint}")
+
+
+def _scenarios(args: argparse.Namespace, objects: list[str]) -> dict:
+    """Every object's scenario (``--set`` checked) and every backend's library, before any work."""
+    scenarios = {}
+    for name in objects:
+        try:
+            scenarios[name] = load_scenario(None, [f"object_name={name}", "perception.mode=rgbd", *args.overrides])
+        except ScenarioError as exc:
+            raise UsageError(f"--set: {exc}") from None
+        for backend in args.backends or [scenarios[name].perception.registration.backend]:
+            check_backend(backend, "--backends" if args.backends else "perception.registration.backend")
+    return scenarios
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--objects", nargs="+", default=None, help="default: every shipped object")
-    parser.add_argument("--seeds", default="0-49", help="trial seeds, e.g. 0-49 or 0,1,2 (default 0-49)")
-    parser.add_argument("--backends", nargs="+", default=None, choices=["small_gicp", "open3d"],
+    list_option(parser, "--objects", item="object", default=None, example="box", help="default: every shipped object")
+    seeds_option(parser, "--seeds", max_items=MAX_SEEDS_PER_OBJECT, default="0-49",
+                 help="trial seeds, e.g. 0-49 or 0,1,2 (default 0-49)")
+    list_option(parser, "--backends", item="name", default=None, choices=list(BACKEND_EXTRAS),
                         help="ICP libraries to compare (default: the scenario's)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="scenario override (repeatable)")
-    parser.add_argument("--out", default="results/bench-perception", metavar="DIR",
+    path_option(parser, "--out", role="output", node="dir", holds="reports", default="results/bench-perception",
+                metavar="DIR",
                         help="output directory: bench-perception.md and rows.json (every estimate)")
 
 
@@ -103,26 +113,23 @@ def summarize(rows: list[dict]) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     objects = check_object_names(args.objects or names())
-    seeds = parse_seeds(args.seeds)
-    out = make_output_dir(args.out)
-    rows, scenario = _estimate_all(args, objects, seeds)
+    seeds = list(args.seeds)  # parsed and bounded by seeds_option
+    scenarios = _scenarios(args, objects)
+    rows, scenario = _estimate_all(args, scenarios, seeds)
     md = _head(args, seeds, scenario) + "\n\n" + _table(args, objects, rows)
     print(md, end="")
+    out = make_output_dir(args.out)  # checked while parsing; created with the first result
     write_results(out, "bench-perception" if not args.backends or len(args.backends) == 1
                   else "bench-perception-libs", md)
     write_atomic(out / "rows.json", json.dumps(rows, indent=1))
     return 0
 
 
-def _estimate_all(args: argparse.Namespace, objects: list[str], seeds: list[int]) -> tuple[list[dict], object]:
+def _estimate_all(args: argparse.Namespace, scenarios: dict, seeds: list[int]) -> tuple[list[dict], object]:
     """One row per object, seed and backend (the same capture for every backend), and the
     scenario of the last object (the page's head names its camera and noise)."""
     rows = []
-    for name in objects:
-        try:
-            scenario = load_scenario(None, [f"object_name={name}", "perception.mode=rgbd", *args.overrides])
-        except ScenarioError as exc:
-            raise UsageError(str(exc)) from None
+    for name, scenario in scenarios.items():
         backends = args.backends or [scenario.perception.registration.backend]
         variants = {b: scenario_with(scenario, [f"perception.registration.backend={b}"]) for b in backends}
         for seed in tqdm(seeds, desc=name, leave=False):

@@ -20,8 +20,9 @@ import os
 
 import numpy as np
 
-from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_dir, seed_arg
+from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_dir
 from ncgrasp.experiments.results_md import markdown_table, write_results
+from ncgrasp.experiments.options import MAX_GRASPS, MAX_REPEATS, count_option, list_option, path_option, seed_option
 import ncgrasp.models.objects
 from ncgrasp.planning.grasp.database_cache import make_planner, resolve_object
 from ncgrasp.planning.grasp.nc_planner import NCParams
@@ -32,14 +33,15 @@ VARIANTS = (("NC best", "nc", {"selection": "best"}), ("NC first", "nc", {"selec
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--grasps", type=int, default=100)
-    parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--seed", type=seed_arg, default=0)
-    parser.add_argument("--objects", nargs="+", default=ncgrasp.models.objects.paper_names())
+    count_option(parser, "--grasps", low=1, high=MAX_GRASPS, default=100)
+    count_option(parser, "--repeats", low=1, high=MAX_REPEATS, default=3)
+    seed_option(parser, "--seed", default=0)
+    list_option(parser, "--objects", item="object", default=ncgrasp.models.objects.paper_names())
     parser.add_argument("--no-evaluate", action="store_true", help="time generation only (skip κ and metrics)")
     parser.add_argument("--reference", action="store_true",
                         help="also time NC best-of-K with the reference evaluation of every configuration")
-    parser.add_argument("--out", default="results/bench-planners", metavar="DIR",
+    path_option(parser, "--out", role="output", node="dir", holds="reports", default="results/bench-planners",
+                metavar="DIR",
                         help="output directory: bench-planners.md (default results/bench-planners)")
 
 

@@ -32,10 +32,12 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
-from ncgrasp.experiments.errors import UsageError, check_output_dir, seed_arg
+from ncgrasp.experiments.errors import UsageError, check_output_dir
 from ncgrasp.experiments.results_md import markdown_table, write_results
 from ncgrasp.experiments.tools.quality import check_workers
+from ncgrasp.experiments.options import MAX_WORKERS, count_option, path_option, seed_option
 from ncgrasp.planning.metric import friction
+from ncgrasp.models.fileio import write_atomic
 
 REL_TOL = 1e-9
 N_CONTACTS = 3
@@ -123,15 +125,17 @@ def compare(a: list[dict], b: list[dict]) -> tuple[dict, list[str]]:
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--n", type=int, default=40, help="number of grasps (default 40)")
-    parser.add_argument("--seed", type=seed_arg, default=0, help="seed of the random grasps (default 0)")
-    parser.add_argument("--baseline-n", type=int, default=None,
+    count_option(parser, "--n", low=1, high=100_000, default=40, help="number of grasps (default 40)")
+    seed_option(parser, "--seed", default=0, help="seed of the random grasps (default 0)")
+    count_option(parser, "--baseline-n", low=1, high=100_000, default=None,
                         help="run the (slow) baseline on the first B grasps only: its throughput is measured "
                              "on those and values are compared on those (default: all N)")
-    parser.add_argument("--workers", default="auto", help="passed to `ncgrasp quality --workers` (default auto)")
+    count_option(parser, "--workers", low=1, high=MAX_WORKERS, words=("auto",), default="auto",
+                 help="passed to `ncgrasp quality --workers` (default auto)")
     parser.add_argument("--mu", type=float, default=0.5, help="friction coefficient, both sides (default 0.5)")
     parser.add_argument("--k", type=float, default=0.005, help="expansion gain k, both sides (default 0.005)")
-    parser.add_argument("--out", default="results/bench-quality", metavar="DIR",
+    path_option(parser, "--out", role="output", node="dir", holds="reports", default="results/bench-quality",
+                metavar="DIR",
                         help="output directory: bench-quality.md (default results/bench-quality)")
 
 
@@ -148,7 +152,7 @@ def run(args) -> int:
     with tempfile.TemporaryDirectory(prefix="ncgrasp-bench-") as tmp:
         inp = Path(tmp) / "grasps.jsonl"
         out = Path(tmp) / "quality.jsonl"
-        inp.write_text("".join(json.dumps(g) + "\n" for g in grasps))
+        write_atomic(inp, "".join(json.dumps(g) + "\n" for g in grasps))
         cmd = [sys.executable, "-m", "ncgrasp.experiments.cli", "quality", "--input", str(inp), "--output", str(out),
                "--mu", repr(args.mu), "--k", repr(args.k), "--edges", str(N_EDGES), "--workers", str(args.workers)]
         t0 = time.perf_counter()

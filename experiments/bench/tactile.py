@@ -27,7 +27,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
-from ncgrasp.experiments.errors import UsageError, seed_arg
+from ncgrasp.experiments.errors import UsageError
 from ncgrasp.station.hold.setup import HoldLab
 from ncgrasp.station.closing.command import run_closing
 from ncgrasp.station.hold.protocol import DIRECTIONS_H, CAP, HOLD_TIME, RAMP_RATE
@@ -35,6 +35,7 @@ from ncgrasp.station.hold.push import PushProfile
 from ncgrasp.station.sensors import flange_forces, reference_flange_forces
 from ncgrasp.station.hold.protocol import measure_grasp
 from ncgrasp.experiments.labs.cells import cell_database, cell_scenario
+from ncgrasp.experiments.options import MAX_REPEATS, count_option, seed_option
 from ncgrasp.station.hold.setup import select_grasps
 
 #: row fields that measure time, not the simulation
@@ -46,9 +47,9 @@ BLOCK = 50
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--object", default="duck")
     parser.add_argument("--planner", default="nc", choices=("nc", "random"))
-    parser.add_argument("--grasps", type=int, default=1, help="N: the top N plus N random grasps (default 1)")
-    parser.add_argument("--seed", type=seed_arg, default=0)
-    parser.add_argument("--repeat", type=int, default=1, help="full hold protocols per grasp and sensor (default 1);"
+    count_option(parser, "--grasps", low=1, high=100, default=1, help="N: the top N plus N random grasps (default 1)")
+    seed_option(parser, "--seed", default=0)
+    count_option(parser, "--repeat", low=1, high=MAX_REPEATS, default=1, help="full hold protocols per grasp and sensor (default 1);"
                         " the fastest is kept")
     parser.add_argument("--replay-only", action="store_true", help="skip the full hold protocols")
 

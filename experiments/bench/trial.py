@@ -18,8 +18,9 @@ import argparse
 import statistics
 import time
 
-from ncgrasp.experiments.errors import UsageError, check_output_dir, seed_list
+from ncgrasp.experiments.errors import UsageError, check_output_dir
 from ncgrasp.experiments.results_md import markdown_table, write_results
+from ncgrasp.experiments.options import list_option, path_option, seeds_option
 from ncgrasp.station.scenario import ScenarioError, load_scenario
 from ncgrasp.station.trial import run_trial
 from ncgrasp.station.trial.rig import get_rig
@@ -41,12 +42,12 @@ DEFAULT_CONFIGS = ("hydro_2ms", "hydro_4ms", "hydro_5ms", "point_4ms")
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--object", default="box")
     parser.add_argument("--planner", default="random", choices=["nc", "random"])
-    parser.add_argument("--seeds", default="0,1,2", help="comma-separated trial seeds (default 0,1,2)")
-    parser.add_argument("--configs", default=",".join(DEFAULT_CONFIGS),
+    seeds_option(parser, "--seeds", max_items=1000, default="0,1,2", help="comma-separated trial seeds (default 0,1,2)")
+    list_option(parser, "--configs", item="name", sep=",", default=",".join(DEFAULT_CONFIGS), example=DEFAULT_CONFIGS[0],
                         help=f"comma-separated subset of {', '.join(CONFIGS)}")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="scenario override applied to every configuration (repeatable)")
-    parser.add_argument("--out", default="results/bench-trial", metavar="DIR",
+    path_option(parser, "--out", role="output", node="dir", holds="reports", default="results/bench-trial", metavar="DIR",
                         help="output directory: bench-trial.md (default results/bench-trial)")
 
 
@@ -56,8 +57,7 @@ _LEGEND = ("wall s = total: database + planning + simulation; RTF = simulated s 
 
 
 def run(args: argparse.Namespace) -> int:
-    seeds = seed_list(args.seeds, "--seeds")
-    names = [n.strip() for n in args.configs.split(",") if n.strip()]
+    seeds, names = list(args.seeds), list(args.configs)  # parsed (and seeds bounded) by their option kinds
     unknown = [n for n in names if n not in CONFIGS]
     if unknown or not names:
         raise UsageError(f"unknown or empty --configs {unknown or names}; choose from {', '.join(CONFIGS)}")

@@ -12,9 +12,9 @@ from pathlib import Path
 from typing import Any
 
 from ncgrasp.experiments.campaign.html_report import check_hold_dir
-from ncgrasp.experiments.campaign.record import trial_fn_can_record
+from ncgrasp.experiments.campaign.record import REPLAY_DIR, trial_fn_can_record
 from ncgrasp.experiments.campaign.specs import DEFAULT_OBJECTS, KNOWN_PLANNERS, PLANNERS, TrialSpec, make_specs
-from ncgrasp.experiments.errors import UsageError, check_output_dir, check_seed
+from ncgrasp.experiments.errors import UsageError, check_output_dir, check_output_names, check_seed
 from ncgrasp.models.objects import names
 
 #: The trial function of a real campaign (see ncgrasp.experiments.campaign.rows).
@@ -78,6 +78,13 @@ class CampaignConfig:
 MAX_TRIALS_PER_CELL = 100_000
 MAX_WORKERS = 256
 
+#: what a campaign writes in its --out directory (each checked before any work: absent, or a
+#: regular file / a directory)
+OUTPUT_FILES = ("trials.jsonl", "campaign.json", "table2.md", "table2.md.json", "table2.csv", "summary.json",
+                "table2.png", "metric_vs_outcome.md", "metric_vs_outcome.md.json", "report.html",
+                "trials.rejected.jsonl", "trials.retried.jsonl")
+OUTPUT_DIRS = ("logs",)
+
 #: scenario keys a campaign sets itself (``--set`` must not)
 _CAMPAIGN_KEYS = {"object_name": "--objects", "planner": "--planners", "seed": "--seed"}
 
@@ -132,6 +139,7 @@ def validate_config(cfg: CampaignConfig) -> None:
                     raise UsageError(f"--grasp-db-dir: missing grasp database {p}")
     _validate_record_and_hold(cfg)
     _check_writable(cfg.out)
+    check_output_names(cfg.out, files=OUTPUT_FILES, dirs=OUTPUT_DIRS + ((REPLAY_DIR,) if cfg.record else ()))
 
 
 def _validate_record_and_hold(cfg: CampaignConfig) -> None:

@@ -44,6 +44,7 @@ from typing import Any, Callable, Iterable, Iterator
 
 from ncgrasp.experiments.campaign.rows import error_row
 from ncgrasp.experiments.campaign.specs import TrialSpec
+from ncgrasp.models.fileio import open_append
 
 #: Default per-trial wall-time limit (s).  Generous: the first trial of a
 #: worker also imports Drake and builds the station's diagram.
@@ -99,7 +100,7 @@ class ChildWorker:
     def __init__(self, trial_fn: str, log_path: Path | None = None, slot: int = 0):
         self.trial_fn = trial_fn
         self.slot = slot
-        self._log = open(log_path, "a+b") if log_path is not None else tempfile.TemporaryFile()
+        self._log = open_append(log_path, read=True) if log_path is not None else tempfile.TemporaryFile()
         self._log.seek(0, os.SEEK_END)
         self._log_start = self._log.tell()
         self.proc = subprocess.Popen(

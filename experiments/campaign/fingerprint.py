@@ -13,9 +13,18 @@ A fingerprint is a JSON-able dict with these parts (docs/reliability.md):
     mesh sha256, grasp count and the sha256 of its grasps (the payload
     checksum stored in the file, independent of timing statistics);
 ``code``
-    the package version and, when the package runs from a git checkout, the
-    commit and a sha256 of the uncommitted changes to the package's sources;
+    the package version and ``source_sha256``: the sha256 of the installed package's own
+    source files, computed at run time from the files that run (:func:`source_digest`:
+    every ``.py``, ``.yaml``, ``.sdf``, ``.urdf``, ``.obj``, ``.json`` and ``.xml`` under the
+    ``ncgrasp`` package directories, ``__pycache__`` and hidden files aside, their sorted
+    relative paths and contents), so it knows the code in a regular (wheel) install as in a
+    checkout; plus, where the package runs from a git checkout, the commit (``git_commit``,
+    recorded for information: it is not part of the identity, :data:`INFO_KEYS`);
 ``master_seed``.
+
+:func:`digest` hashes the fingerprint's identity (:func:`identity`: without the
+:data:`INFO_KEYS`), so the resume rule keys on ``source_sha256``: a commit that changes no
+file keeps the campaign resumable, any edited, added or removed source file does not.
 
 Not part of it: the number of trials and the objects/planners (a campaign may
 be extended with ``--resume``), the workers, executor and time limit (they do
@@ -28,9 +37,10 @@ not change a trial's result).
 from __future__ import annotations
 
 import hashlib
-import importlib
+import importlib.util
 import inspect
 import json
+import os
 import subprocess
 from importlib import metadata
 from pathlib import Path
@@ -38,8 +48,8 @@ from typing import Any, Mapping, Sequence
 
 from ncgrasp.station.scenario import load_scenario
 
-#: bumped when the fingerprint's layout changes
-FINGERPRINT_VERSION = 1
+#: bumped when the fingerprint's layout changes (2: the code part hashes the installed sources)
+FINGERPRINT_VERSION = 2
 
 #: the file beside trials.jsonl holding the whole fingerprint
 FINGERPRINT_FILE = "campaign.json"
@@ -50,10 +60,13 @@ DIGEST_HEX = 16
 #: scenario keys a campaign sets per trial (not part of the fingerprint's scenario)
 PER_TRIAL_KEYS = ("object_name", "planner", "seed", "grasp_db")
 
-#: top-level packages whose sources make up the code version
+#: the sub-packages whose directories hold the sources (the root package's own directory
+#: contributes only its top-level files: in an editable install it is the tiny namespace/ folder)
 _PACKAGES = ("ncgrasp.models", "ncgrasp.planning", "ncgrasp.station", "ncgrasp.experiments")
-#: untracked files of these kinds count as uncommitted source (not outputs a run may write there)
-_SOURCE_SUFFIXES = (".py", ".yaml", ".sdf", ".urdf", ".xml", ".obj", ".stl")
+#: the files that make up the code: what runs, and the models and scenarios it reads
+SOURCE_SUFFIXES = (".py", ".yaml", ".sdf", ".urdf", ".obj", ".json", ".xml")
+#: fingerprint leaves recorded for information only (not in :func:`identity`, so not in the digest)
+INFO_KEYS = {"code": ("git_commit", "source_files")}
 
 
 def canonical(obj: Any) -> str:
@@ -61,9 +74,18 @@ def canonical(obj: Any) -> str:
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
+def identity(fingerprint: Mapping[str, Any]) -> dict[str, Any]:
+    """The fingerprint without its :data:`INFO_KEYS` (what decides whether two campaigns are one)."""
+    out = dict(fingerprint)
+    for part, keys in INFO_KEYS.items():
+        if isinstance(out.get(part), Mapping):
+            out[part] = {k: v for k, v in out[part].items() if k not in keys}
+    return out
+
+
 def digest(fingerprint: Mapping[str, Any]) -> str:
-    """The short hash (``DIGEST_HEX`` hex digits of sha256) of a fingerprint."""
-    return hashlib.sha256(canonical(fingerprint).encode("utf-8")).hexdigest()[:DIGEST_HEX]
+    """The short hash (``DIGEST_HEX`` hex digits of sha256) of a fingerprint's :func:`identity`."""
+    return hashlib.sha256(canonical(identity(fingerprint)).encode("utf-8")).hexdigest()[:DIGEST_HEX]
 
 
 # --------------------------------------------------------------------- parts
@@ -109,37 +131,67 @@ def _git(root: Path, *args: str) -> str | None:
     return proc.stdout.decode("utf-8", "replace") if proc.returncode == 0 else None
 
 
-def code_part() -> dict[str, Any]:
-    """Package version, git commit and a hash of uncommitted source changes (when in git).
+def _package_dirs() -> list[tuple[str, Path, bool]]:
+    """``(relative prefix, directory, recursive)`` of the installed package's source directories."""
+    roots = [("ncgrasp", Path(p), False) for p in importlib.util.find_spec("ncgrasp").submodule_search_locations]
+    subs = []
+    for name in _PACKAGES:
+        spec = importlib.util.find_spec(name)  # imports only the root package
+        subs += [(name.replace(".", "/"), Path(p), True) for p in spec.submodule_search_locations]
+    return roots + subs
 
-    ``uncommitted_sha256`` hashes ``git diff HEAD`` of the package's source
-    folders plus the content of their untracked source files (``.py``,
-    ``.yaml``, model files; ``None`` when clean).
-    """
+
+def source_files() -> list[tuple[str, Path]]:
+    """``(relative path, file)`` of every source file of the installed package, sorted by path.
+
+    Relative paths read ``ncgrasp/<sub-package>/...`` whatever the install (wheel or
+    editable), so the same tree gives the same list."""
+    found: dict[str, Path] = {}
+    for prefix, root, recursive in _package_dirs():
+        if not root.is_dir():
+            continue
+        walk = os.walk(root) if recursive else [(str(root), [], [p.name for p in root.iterdir()])]
+        for folder, dirs, names in walk:
+            dirs[:] = sorted(d for d in dirs if d != "__pycache__" and not d.startswith("."))
+            for name in names:
+                path = Path(folder) / name
+                if name.startswith(".") or not name.endswith(SOURCE_SUFFIXES) or not path.is_file():
+                    continue
+                found[f"{prefix}/{path.relative_to(root).as_posix()}"] = path
+    return sorted(found.items())
+
+
+def source_digest() -> tuple[str, int]:
+    """(sha256 of the installed package's source files, their number): every relative path
+    and content, in sorted order (:func:`source_files`)."""
+    h = hashlib.sha256()
+    files = source_files()
+    for rel, path in files:
+        data = path.read_bytes()
+        h.update(rel.encode("utf-8") + b"\0" + len(data).to_bytes(8, "little") + data)
+    return h.hexdigest(), len(files)
+
+
+def _git_commit() -> str | None:
+    """The commit of the git checkout the package runs from (its sources tracked there), else None."""
+    here = Path(importlib.util.find_spec("ncgrasp.experiments").submodule_search_locations[0]).resolve()
+    probe = here / "__init__.py"
+    top = _git(here, "rev-parse", "--show-toplevel")
+    if top is None or _git(here, "ls-files", "--error-unmatch", str(probe)) is None:
+        return None
+    return (_git(Path(top.strip()), "rev-parse", "HEAD") or "").strip() or None
+
+
+def code_part() -> dict[str, Any]:
+    """The code that runs: package version, ``source_sha256`` of the installed sources (with
+    ``source_files``, their number) and, in a git checkout, ``git_commit`` (information only)."""
     try:
         version = metadata.version("ncgrasp")
     except metadata.PackageNotFoundError:
         version = None
-    dirs = [Path(importlib.import_module(p).__file__).resolve().parent for p in _PACKAGES]
-    probe = dirs[-1] / "__init__.py"
-    top = _git(dirs[-1], "rev-parse", "--show-toplevel")
-    commit = diff_sha = None
-    if top is not None and _git(dirs[-1], "ls-files", "--error-unmatch", str(probe)) is not None:
-        root = Path(top.strip())
-        commit = (_git(root, "rev-parse", "HEAD") or "").strip() or None
-        rel = [str(d.relative_to(root)) for d in dirs if d.is_relative_to(root)]
-        h = hashlib.sha256()
-        h.update((_git(root, "diff", "HEAD", "--binary", "--", *rel) or "").encode("utf-8"))
-        untracked = (_git(root, "ls-files", "--others", "--exclude-standard", "-z", "--", *rel) or "")
-        for name in sorted(n for n in untracked.split("\0") if n.endswith(_SOURCE_SUFFIXES)):
-            h.update(name.encode("utf-8") + b"\0")
-            try:
-                h.update((root / name).read_bytes())
-            except OSError:
-                pass
-        dirty = h.hexdigest() != hashlib.sha256(b"").hexdigest()
-        diff_sha = h.hexdigest() if dirty else None
-    return {"package": "ncgrasp", "version": version, "git_commit": commit, "uncommitted_sha256": diff_sha}
+    sha, n = source_digest()
+    return {"package": "ncgrasp", "version": version, "source_sha256": sha, "source_files": n,
+            "git_commit": _git_commit()}
 
 
 def make_fingerprint(scenario: Mapping[str, Any], trial_function: Mapping[str, Any],
@@ -174,6 +226,7 @@ _ABSENT = object()
 def differences(old: Mapping[str, Any], new: Mapping[str, Any],
                 parts: Sequence[str] | None = None) -> list[str]:
     """``"key (old -> new)"`` for every leaf that differs (``parts``: compare only these top keys)."""
+    old, new = identity(old), identity(new)
     if parts is not None:
         old = {k: old.get(k) for k in parts}
         new = {k: new.get(k) for k in parts}

@@ -29,7 +29,7 @@ from ncgrasp.experiments.campaign.report import LOADED_FINGER_N, ROW_LABELS, cel
 from ncgrasp.experiments.campaign.report_plots import outcome_bars_svg, roc_svg, slip_svg
 from ncgrasp.experiments.campaign.rows import METRIC_KEYS
 from ncgrasp.experiments.campaign.stats import wilson
-from ncgrasp.experiments.errors import UsageError
+from ncgrasp.experiments.errors import UsageError, read_jsonl_rows
 from ncgrasp.models.fileio import write_atomic
 
 HOLD_SUMMARY = "summary.md"
@@ -100,6 +100,12 @@ def check_hold_dir(directory: Path) -> None:
         raise UsageError(f"--hold: {d} is not a directory (expected the output of ncgrasp hold-test)")
     if not (d / HOLD_SUMMARY).is_file():
         raise UsageError(f"--hold: no {HOLD_SUMMARY} in {d} (has ncgrasp hold-test finished there?)")
+    try:
+        (d / HOLD_SUMMARY).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise UsageError(f"--hold: cannot read {d / HOLD_SUMMARY} ({getattr(exc, 'strerror', None) or exc})") from None
+    if (d / HOLD_LOG).exists():
+        read_jsonl_rows(d / HOLD_LOG, "--hold", ("object", "planner"))
 
 
 def load_hold(directory: Path) -> HoldSection:

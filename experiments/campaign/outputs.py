@@ -20,7 +20,7 @@ from ncgrasp.experiments.campaign.metric_outcome import metric_vs_outcome, metri
 from ncgrasp.experiments.campaign.plot import plot_table2
 from ncgrasp.experiments.campaign.report import summarize, table2_csv, table2_markdown
 from ncgrasp.experiments.campaign.results_log import scan
-from ncgrasp.experiments.campaign.resume import check_fingerprints, line_list
+from ncgrasp.experiments.campaign.resume import check_fingerprints, line_list, stored_digest
 from ncgrasp.experiments.campaign.rows import check_row
 from ncgrasp.experiments.campaign.specs import TrialSpec
 from ncgrasp.experiments.errors import UsageError
@@ -88,6 +88,14 @@ def _record_text(cfg: CampaignConfig) -> str | None:
     return None
 
 
+def _fingerprint_file(out: Path, fingerprint: str | None) -> str:
+    """What ``OUT/campaign.json`` says about the rows' fingerprint (the report names it)."""
+    held = stored_digest(out)
+    if held is None:
+        return "no readable campaign.json"
+    return "campaign.json" if held == fingerprint else f"campaign.json holds another fingerprint, {held}"
+
+
 def write_outputs(cfg: CampaignConfig, rows: list[dict[str, Any]], fingerprint: str | None = None,
                   unreadable_lines: Sequence[int] = ()) -> tuple[dict[str, Path], dict]:
     """Write table2.md/.csv/.png, summary.json, metric_vs_outcome.md, report.html from *rows*.
@@ -101,7 +109,8 @@ def write_outputs(cfg: CampaignConfig, rows: list[dict[str, Any]], fingerprint: 
                 "complete": len(rows) == cfg.n_trials * len(cfg.objects) * len(cfg.planners),
                 "seed_pairing": "NC and random trials with the same index share one seed",
                 "record": _record_text(cfg),
-                "fingerprint": fingerprint, "unreadable_lines": list(unreadable_lines)}
+                "fingerprint": fingerprint, "fingerprint_file": _fingerprint_file(cfg.out, fingerprint),
+                "unreadable_lines": list(unreadable_lines)}
     summary = summarize(rows, cfg.objects, cfg.planners, campaign)
     mvo = metric_vs_outcome(rows, cfg.planners)
     summary["metric_vs_outcome"] = mvo

@@ -7,7 +7,7 @@ from typing import Any, Mapping
 
 from ncgrasp.experiments.campaign.report import ROW_LABELS, cell_key
 from ncgrasp.experiments.campaign.rows import OUTCOMES
-from ncgrasp.models.fileio import replace_atomic
+from ncgrasp.models.fileio import savefig_atomic
 
 COLORS = {"success": "#2e7d32", "success_sliding": "#9ccc65", "fail_sliding": "#ef6c00",
           "fail_motion_planning": "#c62828", "fail_perception": "#7b1fa2", "error": "#616161"}
@@ -49,5 +49,5 @@ def plot_table2(summary: Mapping[str, Any], path: Path) -> None:
                  "(right, hatched, N=10)\nblack: total success with Wilson 95% interval")
     ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
     fig.tight_layout()
-    replace_atomic(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+    savefig_atomic(fig, path, dpi=110, format="png")
     plt.close(fig)

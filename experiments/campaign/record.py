@@ -40,7 +40,6 @@ recorded and unrecorded campaigns row by row).
 from __future__ import annotations
 
 import inspect
-import os
 import shutil
 import sys
 from dataclasses import dataclass
@@ -49,6 +48,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 
 from ncgrasp.experiments.campaign.rows import OUTCOMES, resolve_trial_function, row_key
 from ncgrasp.experiments.campaign.specs import TrialSpec
+from ncgrasp.models.fileio import move_into_place
 
 #: Outcomes a selector may name: the engine's taxonomy plus ``fail_perception``
 #: (DESIGN.md's taxonomy; produced once perception can fail).
@@ -203,8 +203,7 @@ class ReplayStore:
         if not src.is_file():
             return False
         dst = self.final(trial_id)
-        dst.parent.mkdir(parents=True, exist_ok=True)
-        os.replace(src, dst)
+        move_into_place(src, dst)
         return True
 
     def drop(self, trial_id: str) -> None:

@@ -293,7 +293,8 @@ def _intro_lines(summary: Mapping[str, Any]) -> list[str]:
         out += [f"**Not counted: {len(c['unreadable_lines'])} unreadable line(s) of trials.jsonl** "
                 f"(lines {', '.join(map(str, c['unreadable_lines']))}).", ""]
     if c.get("fingerprint"):
-        out += [f"Campaign fingerprint `{c['fingerprint']}` (campaign.json; docs/reliability.md).", ""]
+        out += [f"Campaign fingerprint `{c['fingerprint']}` ({c.get('fingerprint_file', 'campaign.json')}; "
+                "docs/reliability.md).", ""]
     return out
 
 

@@ -22,7 +22,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
-from ncgrasp.models.fileio import write_atomic
+from ncgrasp.experiments.errors import UsageError
+from ncgrasp.models.fileio import check_replaceable, open_append, write_atomic
 
 LOG_NAME = "trials.jsonl"
 #: unreadable lines moved out of the log by :func:`repair`
@@ -123,6 +124,32 @@ def scan(path: Path, check: RowCheck | None = None) -> LogScan:
     return LogScan(tuple(rows), tuple(bad), data[cut:])
 
 
+def checked_rows(path: Path, what: str, check: RowCheck | None = None, limit: int = 5) -> list[dict[str, Any]]:
+    """The rows of a log a command reads whole (``compare-runs``, ``lift-test --from``).
+
+    A torn last line (a campaign still writing) is left out; any other unreadable line is
+    an error, as is a log without one readable row.
+
+    Raises
+    ------
+    UsageError
+        Naming ``what``, the log and its unreadable lines (the first ``limit``).
+    """
+    path = Path(path)
+    try:
+        log = scan(path, check)
+    except OSError as exc:
+        raise UsageError(f"{what}: cannot read {path}: {exc.strerror or exc}") from None
+    if log.bad:
+        shown = "; ".join(f"line {b.line}: {b.reason}" for b in log.bad[:limit])
+        raise UsageError(f"{what}: {path} has {len(log.bad)} unreadable line(s) ({shown}"
+                         + (" ..." if len(log.bad) > limit else "") + ")")
+    if not log.rows:
+        torn = f" (only a torn line of {len(log.torn_tail)} bytes)" if log.torn_tail else " (empty)"
+        raise UsageError(f"{what}: {path} holds no readable trial row{torn}")
+    return [row for _, row in log.rows]
+
+
 def read_rows(path: Path, check: RowCheck | None = None) -> list[dict[str, Any]]:
     """Rows of a log (first row per ``trial_id``), skipping torn and unreadable lines.
 
@@ -132,7 +159,7 @@ def read_rows(path: Path, check: RowCheck | None = None) -> list[dict[str, Any]]
 
 
 def _append_durable(path: Path, lines: Iterable[bytes]) -> None:
-    with open(path, "ab") as f:
+    with open_append(path) as f:
         for line in lines:
             f.write(line)
         f.flush()
@@ -170,6 +197,7 @@ def repair(path: Path, check: RowCheck | None = None, rejected_path: Path | None
                                         for b in log.bad])
         _rewrite(path, log.rows, _raw_lines(path))
     elif log.torn_tail:
+        check_replaceable(path)
         with open(path, "r+b") as f:
             f.truncate(path.stat().st_size - len(log.torn_tail))
             f.flush()
@@ -211,7 +239,7 @@ class ResultsLog:
 
     def __init__(self, path: Path):
         self.path = Path(path)
-        self._f = open(self.path, "ab")
+        self._f = open_append(self.path)
 
     def append(self, row: Mapping[str, Any]) -> None:
         """Write one row durably (single write, flush, fsync)."""

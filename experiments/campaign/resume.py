@@ -96,8 +96,8 @@ def check_fingerprints(rows: Sequence[dict], log_path: Path, inputs: CampaignInp
     if stored is None or stored[0] != logged:
         if parts is None:
             raise UsageError(f"{log_path}: its campaign (fingerprint {logged}) differs from this one "
-                             f"({inputs.digest}); {log_path.with_name('campaign.json')} is missing, so what "
-                             "differs cannot be named; use another --out")
+                             f"({inputs.digest}); {_why_unnamed(log_path, stored)}, so what differs cannot be "
+                             "named; use another --out")
         return
     diff = describe_differences(stored[1], inputs.fingerprint, parts=parts)
     if parts is not None and diff.startswith("nothing"):
@@ -106,13 +106,29 @@ def check_fingerprints(rows: Sequence[dict], log_path: Path, inputs: CampaignInp
                      "(or the same settings)")
 
 
+def _why_unnamed(log_path: Path, stored: tuple[str, dict] | None) -> str:
+    """Why ``campaign.json`` cannot name the differences: missing, unreadable, or another campaign's."""
+    p = log_path.with_name(FINGERPRINT_FILE)
+    if stored is not None:
+        return f"{p} holds another fingerprint ({stored[0]}) than the log's rows"
+    if not p.exists():
+        return f"{p} is missing"
+    return f"{p} is unreadable (not a campaign fingerprint)"
+
+
+def stored_digest(out: Path) -> str | None:
+    """The digest ``OUT/campaign.json`` holds, or None (absent or unreadable)."""
+    stored = _stored_fingerprint(Path(out) / "trials.jsonl")
+    return None if stored is None else stored[0]
+
+
 def _stored_fingerprint(log_path: Path) -> tuple[str, dict] | None:
     """(digest, fingerprint) from ``campaign.json`` beside the log, or None."""
     p = log_path.with_name(FINGERPRINT_FILE)
     try:
         d = json.loads(p.read_text(encoding="utf-8"))
         return str(d["digest"]), dict(d["fingerprint"])
-    except (OSError, ValueError, KeyError, TypeError):
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
         return None
 
 

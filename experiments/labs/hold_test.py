@@ -44,38 +44,43 @@ from tqdm import tqdm
 
 from ncgrasp.experiments.campaign.pool import run_pool
 from ncgrasp.experiments.campaign.specs import TrialSpec
-from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_dir, make_output_dir, seed_arg
+from ncgrasp.experiments.errors import (UsageError, check_object_names, check_output_names, make_output_dir,
+                                        read_jsonl_rows)
 from ncgrasp.experiments.labs.cells import cell_database, cell_scenario
 from ncgrasp.experiments.labs.hold_report import cell_summary, plot_hold, summary_markdown
 from ncgrasp.experiments.results_md import NAME_RE, command_line, publish_results, write_results
-from ncgrasp.models.fileio import write_atomic
+from ncgrasp.experiments.options import MAX_GRASPS, MAX_WORKERS, count_option, list_option, path_option, seed_option
+from ncgrasp.models.fileio import open_append, write_atomic
 from ncgrasp.station.hold.protocol import measure_grasp
 from ncgrasp.station.hold.setup import get_lab, lab_physics, select_grasps
 
 #: the trial-function path the process pool runs (see :func:`run_hold_spec`)
 HOLD_FN = "ncgrasp.experiments.labs.hold_test:run_hold_spec"
 GROUP_ORDER = {"top": 0, "random": 1}
-#: the largest --workers (as table2's)
-MAX_WORKERS = 256
+#: what a hold.jsonl row must hold (--report, --compare)
+ROW_KEYS = ("object", "planner", "group", "rank", "id")
+#: what the command writes in --out (checked before any work)
+OUTPUT_FILES = ("hold.jsonl", "summary.md", "hold.png", "hold.partial.jsonl")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--object", nargs="+", metavar="NAME",
-                        help="object(s): duck, bottle, doralogo, box, cylinder")
-    parser.add_argument("--planner", nargs="+", choices=["nc", "random"],
-                        help="whose database grasps to test (one or both)")
-    parser.add_argument("--grasps", type=int, default=10,
-                        help="N: the top N grasps by the ranking plus N random ones (default 10)")
-    parser.add_argument("--seed", type=seed_arg, default=0, help="seed of the random grasp draw (default 0)")
-    parser.add_argument("--out", required=True, help="output directory")
+    list_option(parser, "--object", item="object", metavar="NAME", example="box",
+                help="object(s): duck, bottle, doralogo, box, cylinder")
+    list_option(parser, "--planner", item="planner", choices=["nc", "random"],
+                help="whose database grasps to test (one or both)")
+    count_option(parser, "--grasps", low=1, high=MAX_GRASPS // 2, default=10,
+                 help="N: the top N grasps by the ranking plus N random ones (default 10; a database of "
+                      "fewer than 2 N grasps is tested whole)")
+    seed_option(parser, "--seed", default=0, help="seed of the random grasp draw (default 0)")
+    path_option(parser, "--out", role="output", node="dir", holds="hold-run", required=True, help="output directory")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override a scenario value, e.g. --set hand.close_time=1.5 (repeatable)")
-    parser.add_argument("--workers", type=int, default=1, help="worker processes (default 1: in-process)")
+    count_option(parser, "--workers", low=1, high=MAX_WORKERS, default=1, help="worker processes (default 1: in-process)")
     parser.add_argument("--bench", action="store_true",
                         help="print the wall and CPU time of every grasp's full protocol")
-    parser.add_argument("--report", nargs="+", metavar="DIR",
+    path_option(parser, "--report", role="input", node="dir", holds="hold-run", nargs="+", metavar="DIR",
                         help="no simulation: summarise the hold.jsonl of earlier runs (merged) into --out")
-    parser.add_argument("--compare", nargs="+", metavar="DIR",
+    path_option(parser, "--compare", role="input", node="dir", holds="hold-run", nargs="+", metavar="DIR",
                         help="no simulation: put earlier runs of the same grasps side by side into OUT/NAME.md")
     parser.add_argument("--different-grasps", action="store_true",
                         help="with --compare: the runs may have measured different grasps of the same cells "
@@ -86,34 +91,32 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _validate(args) -> None:
-    check_output_dir(args.out)  # created when the first result is written
+    """Everything but the databases, before any work (--out itself is checked while parsing)."""
+    if args.name is not None and (not NAME_RE.match(args.name) or args.name == "summary"):
+        raise UsageError(f"--name {args.name!r}: use lower-case letters, digits, - and _ (not 'summary': "
+                         "OUT/summary.md is the run's own summary, which table2 --hold reads)")
+    inputs = [os.path.realpath(d) for d in (args.report or [])]
+    if os.path.realpath(args.out) in inputs:
+        raise UsageError(f"--out {args.out} is one of the --report runs: the merged summary would replace its "
+                         "hold.jsonl and summary.md; choose another --out")
     if args.different_grasps and not args.compare:
         raise UsageError("--different-grasps goes with --compare")
     if args.report and args.compare:
         raise UsageError("give --report or --compare, not both")
-    if args.compare:
+    if args.compare or args.report:
+        mode = "--compare puts earlier runs side by side" if args.compare else "--report re-summarises earlier runs"
         if args.object or args.planner or args.overrides:
-            raise UsageError("--compare puts earlier runs side by side: drop --object, --planner and --set")
-        return
-    if args.report:
-        if args.object or args.planner or args.overrides:
-            raise UsageError("--report re-summarises earlier runs: drop --object, --planner and --set")
+            raise UsageError(f"{mode}: drop --object, --planner and --set")
+        if args.report:
+            check_output_names(args.out, OUTPUT_FILES)
         return
     if not args.object or not args.planner:
         raise UsageError("--object and --planner are required (or --report DIR ...)")
     check_object_names(args.object)
-    if args.grasps < 1:
-        raise UsageError(f"--grasps must be >= 1, got {args.grasps}")
-    if not 1 <= args.workers <= MAX_WORKERS:
-        raise UsageError(f"--workers must be in [1, {MAX_WORKERS}], got {args.workers}")
     for item in args.overrides:
-        if any(item.strip().startswith(k) for k in ("object_name=", "planner=")):
+        if item.partition("=")[0].strip() in ("object_name", "planner"):
             raise UsageError(f"--set {item}: use --object / --planner instead")
-    if len(set(args.object)) != len(args.object) or len(set(args.planner)) != len(args.planner):
-        raise UsageError("duplicate --object or --planner value")
-    if args.name is not None:
-        if not NAME_RE.match(args.name) or args.name == "summary":
-            raise UsageError(f"--name {args.name!r}: use lower-case letters, digits, - and _ (not 'summary')")
+    check_output_names(args.out, OUTPUT_FILES)
 
 
 def plan_jobs(args) -> list[dict[str, Any]]:
@@ -129,6 +132,9 @@ def plan_jobs(args) -> list[dict[str, Any]]:
                 msg = db.header.stats.get("message", "") if isinstance(db.header.stats, dict) else ""
                 raise UsageError(f"the {planner} database of {obj} holds no grasps ({db.header.status})"
                                  + (f": {msg}" if msg else ""))
+            if 2 * args.grasps > len(db):
+                print(f"ncgrasp hold-test: the {planner} database of {obj} holds {len(db)} grasps, fewer than "
+                      f"2 x --grasps {args.grasps}: all {len(db)} are tested", file=sys.stderr)
             for group, rank, rec in select_grasps(db, scenario, args.grasps, args.seed):
                 jobs.append({"object": obj, "planner": planner, "group": group, "rank": rank, "id": int(rec.id)})
     return jobs
@@ -165,10 +171,10 @@ class _PartialLog:
 
     def __init__(self, out: Path):
         self.path = out / "hold.partial.jsonl"
-        self._f = open(self.path, "w", encoding="utf-8")
+        self._f = open_append(self.path, truncate=True)
 
     def add(self, row: dict) -> None:
-        self._f.write(json.dumps(row, sort_keys=True) + "\n")
+        self._f.write((json.dumps(row, sort_keys=True) + "\n").encode("utf-8"))
         self._f.flush()
 
     def finish(self) -> None:
@@ -257,27 +263,28 @@ def _bench_text(rows, load: bool = True) -> str:
 _HEADER_KEYS = ("Command:", "Grasps:", "Physics:", "Load:", "Overrides:")
 
 
-def _read_runs(dirs) -> tuple[list[dict], list[str]]:
-    """The rows of earlier runs' ``hold.jsonl`` and their summaries' header lines."""
+def _read_runs(dirs, what: str = "--report") -> tuple[list[dict], list[str]]:
+    """The rows of earlier runs' ``hold.jsonl`` and their summaries' header lines
+    (:class:`UsageError` naming ``what`` for an unreadable file or line)."""
     rows, header = [], []
     for d in dirs:
-        path = Path(d) / "hold.jsonl"
-        try:
-            lines = path.read_text(encoding="utf-8").splitlines()
-        except OSError as exc:
-            raise UsageError(f"--report: cannot read {path}: {exc.strerror or exc}") from None
-        try:
-            got = [json.loads(line) for line in lines if line.strip()]
-        except json.JSONDecodeError as exc:
-            raise UsageError(f"--report: {path} is not JSON Lines ({exc})") from None
-        if not got or not all(isinstance(r, dict) and {"object", "planner", "group", "rank"} <= set(r) for r in got):
-            raise UsageError(f"--report: {path} holds no hold-test rows")
+        got = read_jsonl_rows(Path(d) / "hold.jsonl", what, ROW_KEYS)
+        if any(r["group"] not in GROUP_ORDER for r in got):
+            raise UsageError(f"{what}: {Path(d) / 'hold.jsonl'}: a row's group is not top or random")
         rows.extend(got)
-        summary = Path(d) / "summary.md"
-        own = [ln for ln in summary.read_text(encoding="utf-8").splitlines()
-               if ln.startswith(_HEADER_KEYS)] if summary.exists() else []
+        own = [ln for ln in _summary_text(Path(d) / "summary.md", what).splitlines() if ln.startswith(_HEADER_KEYS)]
         header += [f"- Run `{d}` ({len(got)} grasps):", *[f"  - {ln}" for ln in own]]
     return rows, header
+
+
+def _summary_text(path: Path, what: str) -> str:
+    """A run's ``summary.md`` ("" if absent)."""
+    if not path.exists():
+        return ""
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise UsageError(f"{what}: cannot read {path}: {getattr(exc, 'strerror', None) or exc}") from None
 
 
 def _report(args) -> int:
@@ -301,8 +308,7 @@ def _write_named(args, out: Path, summaries: dict, header) -> None:
 def _run_overrides(directory: Path) -> str:
     """The ``--set`` overrides of a run directory's summary (its ``Overrides:`` lines; a
     ``--report`` directory lists one per merged run), or ``none``."""
-    summary = directory / "summary.md"
-    text = summary.read_text(encoding="utf-8") if summary.exists() else ""
+    text = _summary_text(directory / "summary.md", "--compare")
     found = [ln.split("Overrides:", 1)[1].strip().rstrip(".") for ln in text.splitlines() if "Overrides:" in ln]
     found = list(dict.fromkeys(found))
     return "; ".join(found) if found else "none"
@@ -362,7 +368,7 @@ def compare_markdown(runs: list[tuple[str, list[dict]]], different_grasps: bool 
 
 
 def _compare(args) -> int:
-    runs = [(f"`{d}`: {_run_overrides(Path(d))}", _read_runs([d])[0]) for d in args.compare]
+    runs = [(f"`{d}`: {_run_overrides(Path(d))}", _read_runs([d], "--compare")[0]) for d in args.compare]
     return publish_results(args.out, args.name or "hold-compare", compare_markdown(runs, args.different_grasps))
 
 

@@ -49,9 +49,13 @@ from tqdm import tqdm
 from ncgrasp.experiments.campaign.fingerprint import database_part
 from ncgrasp.experiments.campaign.pool import run_pool
 from ncgrasp.experiments.campaign.specs import TrialSpec
-from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_dir, make_output_dir
+from ncgrasp.experiments.campaign.results_log import checked_rows
+from ncgrasp.experiments.campaign.resume import stored_digest
+from ncgrasp.experiments.errors import (UsageError, check_object_names, check_output_names, make_output_dir,
+                                        read_jsonl_rows)
 from ncgrasp.experiments.labs.cells import cell_database, cell_scenario
-from ncgrasp.experiments.results_md import publish_results, write_results
+from ncgrasp.experiments.results_md import NAME_RE, publish_results, read_sidecar, sidecar_path, write_results
+from ncgrasp.experiments.options import count_option, list_option, path_option
 from ncgrasp.models.fileio import write_atomic
 from ncgrasp.station.hold.lift import LiftSetup, lift_grasp
 from ncgrasp.station.hold.setup import get_lab
@@ -63,22 +67,27 @@ LIFT_FN = "ncgrasp.experiments.labs.lift_test:run_lift_spec"
 _STATION_HELD = {"success", "success_sliding"}
 STATUSES = ("held", "held_sliding", "lost", "error")
 MAX_WORKERS = 256
+#: the largest --limit (executed trials replayed per object x planner)
+MAX_LIMIT = 100_000
+#: what a lift.jsonl row must hold (--compare)
+ROW_KEYS = ("trial_id", "object", "planner", "status")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--from", dest="source", metavar="RUN_DIR",
-                        help="a campaign's output directory (its trials.jsonl)")
-    parser.add_argument("--compare", nargs="+", metavar="DIR",
+    path_option(parser, "--from", dest="source", role="input", node="dir", holds="campaign", metavar="RUN_DIR",
+                help="a campaign's output directory (its trials.jsonl)")
+    path_option(parser, "--compare", role="input", node="dir", holds="lift-run", nargs="+", metavar="DIR",
                         help="no simulation: put earlier lift-test runs (their lift.jsonl) side by side")
-    parser.add_argument("--objects", nargs="+", metavar="NAME", help="only these objects (default: all in the run)")
-    parser.add_argument("--planners", nargs="+", choices=["nc", "random", "random_topk"],
+    list_option(parser, "--objects", item="object", metavar="NAME", example="box",
+                help="only these objects (default: all in the run)")
+    list_option(parser, "--planners", item="planner", choices=["nc", "random", "random_topk"],
                         help="only these planners (default: all in the run)")
-    parser.add_argument("--limit", type=int, default=20,
+    count_option(parser, "--limit", low=1, high=MAX_LIMIT, default=20,
                         help="at most this many executed trials per object x planner (default 20)")
-    parser.add_argument("--out", required=True, help="output directory")
+    path_option(parser, "--out", role="output", node="dir", holds="lift-run", required=True, help="output directory")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override a scenario value, e.g. --set hand.guarded.squeeze_hold_kp=1 (repeatable)")
-    parser.add_argument("--workers", type=int, default=1, help="worker processes (default 1: in-process)")
+    count_option(parser, "--workers", low=1, high=MAX_WORKERS, default=1, help="worker processes (default 1: in-process)")
     parser.add_argument("--name", help="results file name OUT/NAME.md (default lift, or lift-compare)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -92,23 +101,32 @@ def _trials_path(source) -> Path:
 
 def read_executed(path: Path) -> dict[str, dict]:
     """trial_id -> row of every trial in ``path`` that executed a grasp (closing done and
-    a perceived pose), in the file's order."""
+    a perceived pose), in the file's order.
+
+    Raises UsageError for unreadable lines, a log without a readable row, or rows of several
+    campaigns (fingerprints), or of another campaign than ``campaign.json`` beside it names."""
     rows = {}
-    with open(path, encoding="utf-8") as f:
-        for line in f:
-            line = line.strip()
-            if not line:
-                continue
-            try:
-                row = json.loads(line)
-            except json.JSONDecodeError:
-                continue
-            res = row.get("result") or {}
-            perception = res.get("perception") or {}
-            if ("closed" in (res.get("phases") or {}) and perception.get("estimated_pose")
-                    and perception.get("true_pose") and res.get("grasp_id") is not None):
-                rows[row["trial_id"]] = row
+    logged = checked_rows(path, "--from")
+    _check_one_campaign(path, logged)
+    for row in logged:
+        res = row.get("result") if isinstance(row.get("result"), dict) else {}
+        perception = res.get("perception") if isinstance(res.get("perception"), dict) else {}
+        if ("closed" in (res.get("phases") or {}) and perception.get("estimated_pose")
+                and perception.get("true_pose") and res.get("grasp_id") is not None):
+            rows[row["trial_id"]] = row
     return rows
+
+
+def _check_one_campaign(path: Path, rows: list[dict]) -> None:
+    """As ``table2 --report-only``: one fingerprint in the log, and campaign.json's if it has one."""
+    prints = sorted({str(r.get("fingerprint")) for r in rows})
+    if len(prints) > 1:
+        raise UsageError(f"--from {path.parent}: {path} mixes campaigns (fingerprints {', '.join(prints)}); "
+                         "replay one campaign's directory")
+    held = stored_digest(path.parent)
+    if held is not None and prints[0] not in (held, "None"):
+        raise UsageError(f"--from {path.parent}: the log's rows carry fingerprint {prints[0]} but campaign.json "
+                         f"holds {held} (another campaign's)")
 
 
 #: scenario ranges a trial drew from -> the LabPhysics field its draw sets on the lift rig
@@ -271,13 +289,18 @@ def _header(args, jobs) -> list[str]:
 
 
 def _validate(args) -> None:
+    """Everything but the logs' content, before any work (counts and paths: while parsing)."""
     if (args.source is None) == (args.compare is None):
         raise UsageError("give either --from RUN_DIR (replay) or --compare DIR... (side by side)")
-    if not 1 <= args.limit <= 100000:
-        raise UsageError(f"--limit must be >= 1, got {args.limit}")
-    if not 1 <= args.workers <= MAX_WORKERS:
-        raise UsageError(f"--workers must be in 1..{MAX_WORKERS}, got {args.workers}")
-    check_output_dir(args.out)
+    if args.name is not None and not NAME_RE.match(args.name):
+        raise UsageError(f"--name {args.name!r}: use lower-case letters, digits, - and _")
+    if args.compare and args.name == "lift":
+        raise UsageError("--name lift is a replay's own results name; --compare writes another (default "
+                         "lift-compare)")
+    if args.compare and (args.objects or args.planners or args.overrides):
+        raise UsageError("--compare puts earlier runs side by side: drop --objects, --planners and --set")
+    check_output_names(args.out, ("lift.jsonl", f"{args.name or 'lift'}.md", f"{args.name or 'lift'}.md.json")
+                       if args.source else (f"{args.name or 'lift-compare'}.md",))
 
     try:
         load_scenario(None, list(args.overrides))
@@ -314,17 +337,27 @@ def _run(jobs, args) -> list[dict]:
 def _run_label(directory: Path) -> str:
     """A run's label: its command's ``--set`` overrides (from the sidecar), or ``default``,
     and the commit it ran at (the defaults are those of that commit)."""
-    meta = json.loads((directory / "lift.md.json").read_text()) if (directory / "lift.md.json").is_file() else {}
+    meta = {}
+    if sidecar_path(directory / "lift.md").exists():
+        try:
+            meta = read_sidecar(directory / "lift.md")
+        except ValueError as exc:
+            raise UsageError(f"--compare: {exc}") from None
     words = shlex.split(meta.get("command", ""))
     sets = [words[i + 1] for i, w in enumerate(words[:-1]) if w == "--set"]
     return (" ".join(sets) or "default") + f" (at {meta.get('commit', 'unknown')})"
 
 
 def read_run(directory) -> list[dict]:
+    """The rows of a lift-test run's ``lift.jsonl`` (UsageError if absent, unreadable or empty)."""
     path = Path(directory) / "lift.jsonl"
     if not path.is_file():
         raise UsageError(f"--compare {directory}: no lift.jsonl there (give a `ncgrasp lift-test --out` directory)")
-    return [json.loads(x) for x in path.read_text(encoding="utf-8").splitlines() if x.strip()]
+    rows = read_jsonl_rows(path, "--compare", ROW_KEYS)
+    bad = [r["trial_id"] for r in rows if r["status"] not in STATUSES]
+    if bad:
+        raise UsageError(f"--compare: {path}: trial {bad[0]} has an unknown status")
+    return rows
 
 
 def compare_markdown(runs: list[tuple[str, list[dict]]]) -> str:

@@ -19,8 +19,9 @@ import argparse
 
 import numpy as np
 
-from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_dir, make_output_dir
+from ncgrasp.experiments.errors import check_object_names, check_output_names, make_output_dir
 from ncgrasp.experiments.results_md import write_results
+from ncgrasp.experiments.options import MAX_GRASPS, count_option, list_option, path_option
 from ncgrasp.planning.grasp import database_cache
 from ncgrasp.planning.grasp.piece_fill import depth_in_pieces, fill_summary, object_concave_edge_fill, object_piece_planes
 from ncgrasp.station.scenario import load_scenario
@@ -29,12 +30,14 @@ OVER_M = 0.001
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--objects", nargs="+", default=["duck", "bottle", "doralogo"],
-                        help="objects (default: duck bottle doralogo)")
-    parser.add_argument("--grasps", type=int, default=None,
-                        help="grasps per database (default: the scenario's selection.database_grasps)")
-    parser.add_argument("--planners", nargs="+", default=["nc", "random"], choices=["nc", "random"])
-    parser.add_argument("--out", help="also write the table to DIR/piece-fill.md (with its sidecar)")
+    list_option(parser, "--objects", item="object", default=["duck", "bottle", "doralogo"],
+                help="objects (default: duck bottle doralogo)")
+    count_option(parser, "--grasps", low=1, high=MAX_GRASPS, default=None,
+                 help="grasps per database (default: the scenario's selection.database_grasps, the station's "
+                      "cached databases; another count is planned in memory, never cached)")
+    list_option(parser, "--planners", item="planner", default=["nc", "random"], choices=["nc", "random"])
+    path_option(parser, "--out", role="output", node="dir", holds="reports",
+                help="also write the table to DIR/piece-fill.md (with its sidecar)")
 
 
 def _cell(s: dict) -> str:
@@ -52,7 +55,7 @@ def fill_rows(objects, planners, n_grasps: int) -> list[tuple[str, str, dict]]:
         planes = object_piece_planes(name)
         rows.append((name, "concave-edge points", object_concave_edge_fill(name).summary(OVER_M)))
         for planner in planners:
-            db = database_cache.get_or_build(name, planner, n_grasps=n_grasps)
+            db = _database(name, planner, n_grasps)
             contacts = [c for g in db.grasps for c in g.contacts]
             if not contacts:
                 rows.append((name, f"{planner} contacts", fill_summary(np.zeros(0), OVER_M)))
@@ -66,6 +69,14 @@ def fill_rows(objects, planners, n_grasps: int) -> list[tuple[str, str, dict]]:
     return rows
 
 
+def _database(name: str, planner: str, n_grasps: int):
+    """The station's cached database when ``n_grasps`` is the scenario's; another count is a
+    probe, planned in memory and never written to the user's cache."""
+    if n_grasps == load_scenario().selection.database_grasps:
+        return database_cache.get_or_build(name, planner, n_grasps=n_grasps)
+    return database_cache.build(database_cache.resolve_object(name), planner, n_grasps=n_grasps)
+
+
 def markdown(rows) -> str:
     lines = ["| Object | Points | depth median / p90 / max (mm) | > 1 mm inside | n |",
              "|---|---|---|---|---|"]
@@ -74,14 +85,10 @@ def markdown(rows) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    check_object_names(args.objects)
-    n = args.grasps
-    if n is None:
-        n = load_scenario().selection.database_grasps
-    if n < 1:
-        raise UsageError(f"--grasps must be >= 1, got {n}")
+    check_object_names(args.objects)  # --grasps, --planners and --out: checked while parsing
+    n = args.grasps if args.grasps is not None else load_scenario().selection.database_grasps
     if args.out:
-        check_output_dir(args.out)  # created when the results are written
+        check_output_names(args.out, ("piece-fill.md", "piece-fill.md.json"))
     text = markdown(fill_rows(args.objects, args.planners, n))
     print(text, end="")
     if args.out:

@@ -20,6 +20,7 @@ import numpy as np
 
 from ncgrasp.experiments.errors import UsageError, check_object_names, make_output_dir
 from ncgrasp.experiments.results_md import markdown_table, write_results
+from ncgrasp.experiments.options import MAX_GRASPS, MAX_REPEATS, count_option, list_option, path_option
 import ncgrasp.models.objects
 from ncgrasp.planning.grasp.database_cache import resolve_object
 from ncgrasp.planning.grasp.nc_planner import NCParams, NCPlanner
@@ -28,12 +29,13 @@ RULES = ("length", "adaptive")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--objects", nargs="+", default=ncgrasp.models.objects.paper_names())
-    parser.add_argument("--grasps", type=int, default=100, help="valid grasps per run (default 100)")
-    parser.add_argument("--seeds", type=int, default=3, help="runs per rule, seeds 0..S-1 (default 3)")
-    parser.add_argument("--edge-rates", type=int, default=0, metavar="P",
+    list_option(parser, "--objects", item="object", default=ncgrasp.models.objects.paper_names())
+    count_option(parser, "--grasps", low=1, high=MAX_GRASPS, default=100, help="valid grasps per run (default 100)")
+    count_option(parser, "--seeds", low=1, high=MAX_REPEATS, default=3, help="runs per rule, seeds 0..S-1 (default 3)")
+    count_option(parser, "--edge-rates", low=0, high=100_000, default=0, metavar="P",
                         help="also measure each edge's admissible-try share from P points per edge (0 = skip)")
-    parser.add_argument("--out", default="results/edge-choice", metavar="DIR",
+    path_option(parser, "--out", role="output", node="dir", holds="reports", default="results/edge-choice",
+                metavar="DIR",
                         help="output directory: edge-choice.md (default results/edge-choice)")
 
 
@@ -64,7 +66,6 @@ def run(args: argparse.Namespace) -> int:
     if args.grasps < 1 or args.seeds < 1 or args.edge_rates < 0:
         raise UsageError("--grasps and --seeds must be >= 1, --edge-rates >= 0")
     check_object_names(args.objects)
-    out = make_output_dir(args.out)
     table, rate_notes = [], []
     print(f"{'object':9s} {'rule':9s} {'points/grasp':>12s} {'no placement':>12s} {'edges used':>14s} {'gen s':>7s}")
     for name in args.objects:
@@ -107,5 +108,5 @@ def run(args: argparse.Namespace) -> int:
     md += "\n" + legend[0].upper() + legend[1:] + ".\n"
     if rate_notes:
         md += "\n" + "\n".join(rate_notes) + "\n"
-    write_results(out, "edge-choice", md)
+    write_results(make_output_dir(args.out), "edge-choice", md)  # --out: checked while parsing
     return 0

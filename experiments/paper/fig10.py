@@ -23,9 +23,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_dir, make_output_dir, seed_arg
+from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_dir, make_output_dir
 from ncgrasp.experiments.results_md import write_results
-from ncgrasp.models.fileio import replace_atomic, write_json
+from ncgrasp.experiments.options import MAX_GRASPS, count_option, list_option, path_option, seed_option
+from ncgrasp.models.fileio import savefig_atomic, write_json
 import ncgrasp.models.objects
 from ncgrasp.planning.grasp.database_cache import make_planner, resolve_object
 
@@ -40,10 +41,11 @@ PANELS = [("standard", "ferrari_canny_l1", "Ferrari–Canny ε (L1), standard co
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--grasps", type=int, default=100, help="valid grasps per planner and object (default 100)")
-    parser.add_argument("--seed", type=seed_arg, default=0, help="seed (default 0)")
-    parser.add_argument("--objects", nargs="+", default=DEFAULT_OBJECTS)
-    parser.add_argument("--out", required=True, help="output directory")
+    count_option(parser, "--grasps", low=1, high=MAX_GRASPS, default=100,
+                 help="valid grasps per planner and object (default 100)")
+    seed_option(parser, "--seed", default=0, help="seed (default 0)")
+    list_option(parser, "--objects", item="object", default=DEFAULT_OBJECTS)
+    path_option(parser, "--out", role="output", node="dir", holds="reports", required=True, help="output directory")
 
 
 def collect(objects, n_grasps: int, seed: int) -> dict:
@@ -155,7 +157,7 @@ def plot(data: dict, path: Path) -> None:
     fig.legend(handles, ["NC planner (best-of-K)", "random planner", "random, top N of K·N"], loc="upper right")
     fig.suptitle("Grasp quality with the same number of grasps per planner (NC has no grasps on box/cylinder)")
     fig.tight_layout(rect=(0, 0, 0.92, 0.96))
-    replace_atomic(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+    savefig_atomic(fig, path, dpi=110, format="png")
     plt.close(fig)
 
 

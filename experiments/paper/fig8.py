@@ -29,7 +29,8 @@ import numpy as np
 
 from ncgrasp.experiments.errors import check_output_dir, make_output_dir
 from ncgrasp.experiments.results_md import write_results
-from ncgrasp.models.fileio import replace_atomic, write_atomic
+from ncgrasp.experiments.options import path_option
+from ncgrasp.models.fileio import savefig_atomic, write_atomic
 from ncgrasp.planning.metric import friction
 from ncgrasp.planning.metric.curvature import kappa_implicit
 from ncgrasp.planning.metric.quality import Contact, Grasp, MetricParams, evaluate
@@ -156,7 +157,7 @@ def plot_fig9(rows: list[Fig8Row], path: Path) -> None:
                 ax.legend(fontsize=8)
     fig.suptitle(f"Grasp quality vs curvature (c = {C:g}, μ = {MU:g}, h = {H:g})")
     fig.tight_layout()
-    replace_atomic(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+    savefig_atomic(fig, path, dpi=110, format="png")
     plt.close(fig)
 
 
@@ -204,12 +205,12 @@ def plot_fig8(path: Path, h: float = H) -> None:
                           f"V_GWS = {row.vgws_expanded:.3f} (std {row.vgws_standard:.3f})", fontsize=8)
     fig.suptitle("Fig. 8: expanded friction cones (red), standard cones (grey dashed)")
     fig.tight_layout()
-    replace_atomic(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+    savefig_atomic(fig, path, dpi=110, format="png")
     plt.close(fig)
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--out", required=True, metavar="DIR",
+    path_option(parser, "--out", role="output", node="dir", holds="reports", required=True, metavar="DIR",
                         help="output directory (created if missing): fig8.csv, fig9.png, fig8.png, fig8.md")
 
 

@@ -19,8 +19,9 @@ import os
 
 import numpy as np
 
-from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_dir, seed_arg
+from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_dir
 from ncgrasp.experiments.results_md import markdown_table, write_results
+from ncgrasp.experiments.options import MAX_REPEATS, count_option, list_option, path_option, seed_option
 import ncgrasp.models.objects
 from ncgrasp.planning.grasp.database_cache import make_planner, resolve_object
 from ncgrasp.planning.grasp.nc_planner import NCParams
@@ -29,14 +30,14 @@ TOP = 10
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--objects", nargs="+", default=ncgrasp.models.objects.paper_names())
-    parser.add_argument("--k", nargs="+", type=int, default=[8, 12, 16, 24, 32], help="values of K (>= 8)")
-    parser.add_argument("--grasps", type=int, default=100)
-    parser.add_argument("--repeats", type=int, default=2)
-    parser.add_argument("--seed", type=seed_arg, default=0)
-    parser.add_argument("--touch", nargs="+", choices=["tip", "side"], default=None,
+    list_option(parser, "--objects", item="object", default=ncgrasp.models.objects.paper_names())
+    count_option(parser, "--k", low=8, high=1024, nargs="+", default=[8, 12, 16, 24, 32], help="values of K")
+    count_option(parser, "--grasps", low=TOP, high=100_000, default=100)
+    count_option(parser, "--repeats", low=1, high=MAX_REPEATS, default=2)
+    seed_option(parser, "--seed", default=0)
+    list_option(parser, "--touch", item="name", choices=["tip", "side"], default=None,
                         help="finger-1 touch features of the best-of-K rows (default: NCParams' default)")
-    parser.add_argument("--out", default="results/k-sweep", metavar="DIR",
+    path_option(parser, "--out", role="output", node="dir", holds="reports", default="results/k-sweep", metavar="DIR",
                         help="output directory: k-sweep.md (default results/k-sweep)")
 
 

@@ -19,9 +19,9 @@ import time
 
 import numpy as np
 
-from ncgrasp.experiments.errors import (SEED_LIMIT, UsageError, check_object_names, check_output_dir, make_output_dir,
-                                        seed_arg)
+from ncgrasp.experiments.errors import SEED_LIMIT, UsageError, check_object_names, check_output_dir, make_output_dir
 from ncgrasp.experiments.results_md import write_results
+from ncgrasp.experiments.options import MAX_GRASPS, MAX_REPEATS, count_option, list_option, path_option, seed_option
 from ncgrasp.models.fileio import write_atomic, write_json
 import ncgrasp.models.objects
 from ncgrasp.planning.grasp.database_cache import make_planner, resolve_object
@@ -39,11 +39,12 @@ VARIANTS = (("nc", {"selection": "best"}), ("nc_first", {"selection": "first"}),
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--grasps", type=int, default=100, help="valid grasps per run (default 100)")
-    parser.add_argument("--repeats", type=int, default=3, help="repeats per planner and object (default 3)")
-    parser.add_argument("--seed", type=seed_arg, default=0, help="first seed (default 0)")
-    parser.add_argument("--objects", nargs="+", default=DEFAULT_OBJECTS)
-    parser.add_argument("--out", required=True, help="output directory")
+    count_option(parser, "--grasps", low=1, high=MAX_GRASPS, default=100, help="valid grasps per run (default 100)")
+    count_option(parser, "--repeats", low=1, high=MAX_REPEATS, default=3,
+                 help="repeats per planner and object (default 3)")
+    seed_option(parser, "--seed", default=0, help="first seed (default 0)")
+    list_option(parser, "--objects", item="object", default=DEFAULT_OBJECTS)
+    path_option(parser, "--out", role="output", node="dir", holds="reports", required=True, help="output directory")
 
 
 def _ms(x) -> str:

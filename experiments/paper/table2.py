@@ -44,7 +44,8 @@ from typing import Sequence
 
 from tqdm import tqdm
 
-from ncgrasp.experiments.campaign.config import DEFAULT_TRIAL_FN, CampaignConfig, campaign_specs, validate_config
+from ncgrasp.experiments.campaign.config import (DEFAULT_TRIAL_FN, MAX_TRIALS_PER_CELL, CampaignConfig, campaign_specs,
+                                                 validate_config)
 from ncgrasp.experiments.campaign.executors import DaskExecutor, LocalExecutor
 from ncgrasp.experiments.campaign.inputs import prepare_inputs
 from ncgrasp.experiments.campaign.outputs import CampaignRun, report_only, write_outputs
@@ -53,7 +54,8 @@ from ncgrasp.experiments.campaign.results_log import LOG_NAME, ResultsLog
 from ncgrasp.experiments.campaign.resume import load_previous, write_fingerprint
 from ncgrasp.experiments.campaign.rows import OUTCOMES
 from ncgrasp.experiments.campaign.specs import DEFAULT_OBJECTS, PLANNERS, TrialSpec
-from ncgrasp.experiments.errors import UsageError, make_output_dir, seed_arg
+from ncgrasp.experiments.errors import UsageError, make_output_dir
+from ncgrasp.experiments.options import MAX_WORKERS, count_option, list_option, path_option, seed_option
 
 #: names importable from here (the command's entry points, and the configuration ``run_campaign`` takes)
 __all__ = ["CampaignConfig", "CampaignRun", "add_arguments", "run", "run_campaign"]
@@ -181,15 +183,15 @@ def _complete_replays(cfg: CampaignConfig, recorder, specs: Sequence[TrialSpec],
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     cpu = os.cpu_count() or 1
-    parser.add_argument("--objects", nargs="+", default=list(DEFAULT_OBJECTS), metavar="OBJ",
-                        help="objects (default: %(default)s)")
-    parser.add_argument("--planners", nargs="+", default=list(PLANNERS), metavar="PLANNER",
-                        help="planners (default: %(default)s)")
-    parser.add_argument("--trials", type=int, default=10, metavar="N",
-                        help="trials per object × planner (default: 10, as in the paper)")
-    parser.add_argument("--seed", type=seed_arg, default=0, metavar="S", help="master seed (default: 0)")
-    parser.add_argument("--workers", type=int, default=cpu, metavar="W",
-                        help=f"local worker processes (default: all cores = {cpu})")
+    list_option(parser, "--objects", item="object", default=list(DEFAULT_OBJECTS), metavar="OBJ",
+                help="objects (default: %(default)s)")
+    list_option(parser, "--planners", item="planner", default=list(PLANNERS), metavar="PLANNER",
+                example="random", help="planners (default: %(default)s)")
+    count_option(parser, "--trials", low=1, high=MAX_TRIALS_PER_CELL, default=10, metavar="N",
+                 help="trials per object × planner (default: 10, as in the paper)")
+    seed_option(parser, "--seed", default=0, metavar="S", help="master seed (default: 0)")
+    count_option(parser, "--workers", low=1, high=MAX_WORKERS, default=min(cpu, MAX_WORKERS), metavar="W",
+                 help=f"local worker processes (default: all cores = {cpu})")
     parser.add_argument("--executor", choices=("local", "dask"), default="local")
     parser.add_argument("--scheduler", default=None, metavar="ADDRESS",
                         help="Dask scheduler address for --executor dask")
@@ -197,12 +199,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="how long to wait for the Dask scheduler (default: 10)")
     parser.add_argument("--resume", action="store_true",
                         help="skip trials already in OUT/trials.jsonl")
-    parser.add_argument("--out", type=Path, default=Path("results/table2"), metavar="DIR")
+    path_option(parser, "--out", role="output", node="dir", holds="campaign", default=Path("results/table2"),
+                metavar="DIR", help="output directory (its trials.jsonl is read by --resume and --report-only)")
     parser.add_argument("--timeout", type=float, default=900.0, metavar="SECONDS",
                         help="per-trial wall-time limit; a trial over it is an error (default: 900)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="scenario override applied to every trial of both planners")
-    parser.add_argument("--grasp-db-dir", type=Path, default=None, metavar="DIR",
+    path_option(parser, "--grasp-db-dir", role="input", node="dir", holds="grasp-db-dir", default=None, metavar="DIR",
                         help="use DIR/{object}-{planner}.json as grasp databases instead of the user cache")
     parser.add_argument("--trial-fn", default=DEFAULT_TRIAL_FN, metavar="MODULE:FUNCTION",
                         help="trial function (default: the Drake station); the engine's seam")
@@ -213,7 +216,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="write Meshcat replays OUT/replays/<trial_id>.html of chosen trials, per cell: "
                              "comma-separated WHAT:K, WHAT 'first' or an outcome, K a count or 'all' "
                              "(e.g. first:2,fail_sliding:3,error:all)")
-    parser.add_argument("--hold", dest="hold_dir", type=Path, default=None, metavar="DIR",
+    path_option(parser, "--hold", dest="hold_dir", role="input", node="dir", holds="hold-run", default=None,
+                metavar="DIR",
                         help="show the hold test in DIR (ncgrasp hold-test: summary.md, hold.jsonl) in report.html")
     parser.add_argument("--retry-errors", action="store_true",
                         help="with --resume: also re-run error rows of physics divergences (engine and "

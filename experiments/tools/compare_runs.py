@@ -16,9 +16,10 @@ import argparse
 from pathlib import Path
 from typing import Any, Iterator, Mapping
 
-from ncgrasp.experiments.campaign.results_log import read_rows
-from ncgrasp.experiments.errors import UsageError, check_output_dir
+from ncgrasp.experiments.campaign.results_log import checked_rows
+from ncgrasp.experiments.errors import UsageError
 from ncgrasp.experiments.results_md import write_results
+from ncgrasp.experiments.options import path_option
 
 #: top-level row fields that describe the machine, not the trial
 MACHINE_FIELDS = ("wall_time_s", "cpu_time_s", "worker_pid")
@@ -29,30 +30,28 @@ MAX_FIELDS_SHOWN = 4
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("run_a", metavar="A", help="a campaign directory (with trials.jsonl) or a trials.jsonl file")
-    p.add_argument("run_b", metavar="B", help="the other campaign directory or trials.jsonl file")
+    path_option(p, "run_a", role="input", node="any", holds="campaign", metavar="A",
+                help="a campaign directory (with trials.jsonl) or a trials.jsonl file")
+    path_option(p, "run_b", role="input", node="any", holds="campaign", metavar="B",
+                help="the other campaign directory or trials.jsonl file")
     p.add_argument("--ignore", action="append", default=[], metavar="FIELD",
                    help="also leave aside this top-level or result.* field (repeatable), e.g. --ignore fingerprint")
-    p.add_argument("--out", metavar="DIR", help="also write the summary to DIR/compare-runs.md (with its sidecar)")
+    path_option(p, "--out", role="output", node="dir", holds="reports", metavar="DIR",
+                help="also write the summary to DIR/compare-runs.md (with its sidecar)")
 
 
-def _log_path(arg: str) -> Path:
+def _log_path(arg) -> Path:
     path = Path(arg)
     if path.is_dir():
         path = path / "trials.jsonl"
     if not path.is_file():
-        raise UsageError(f"no trials log at {path}")
+        raise UsageError(f"no trials log at {path}" + (" (not a regular file)" if path.exists() else ""))
     return path
 
 
-def _rows_by_id(path: Path) -> dict[str, dict[str, Any]]:
-    rows: dict[str, dict[str, Any]] = {}
-    for row in read_rows(path):
-        tid = row.get("trial_id")
-        if not isinstance(tid, str):
-            raise UsageError(f"{path}: a row without a trial_id")
-        rows[tid] = row
-    return rows
+def _rows_by_id(path: Path, what: str) -> dict[str, dict[str, Any]]:
+    """The log's rows by trial id; unreadable lines or no readable row are a :class:`UsageError`."""
+    return {row["trial_id"]: row for row in checked_rows(path, what)}
 
 
 def comparable_row(row: Mapping[str, Any], ignore: tuple[str, ...] = ()) -> dict[str, Any]:
@@ -96,10 +95,8 @@ def compare(rows_a: Mapping[str, dict], rows_b: Mapping[str, dict],
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.out:
-        check_output_dir(args.out)
-    path_a, path_b = _log_path(args.run_a), _log_path(args.run_b)
-    report = compare(_rows_by_id(path_a), _rows_by_id(path_b), tuple(args.ignore))
+    path_a, path_b = _log_path(args.run_a), _log_path(args.run_b)  # --out: checked while parsing
+    report = compare(_rows_by_id(path_a, "A"), _rows_by_id(path_b, "B"), tuple(args.ignore))
     lines = []
     for tid, paths in report["differing"].items():
         more = f" (+{len(paths) - MAX_FIELDS_SHOWN} more)" if len(paths) > MAX_FIELDS_SHOWN else ""

@@ -23,35 +23,77 @@ import argparse
 import json
 from pathlib import Path
 
-from ncgrasp.experiments.errors import UsageError, check_output_dir
+from ncgrasp.experiments.errors import UsageError, check_output_names
 from ncgrasp.experiments.results_md import NAME_RE, publish_results
+from ncgrasp.experiments.options import path_option
 
 __all__ = ["read_summary", "compare_markdown"]
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("runs", nargs="+", metavar="RUN", help="campaign directories (ncgrasp table2 --out)")
-    p.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    path_option(p, "runs", role="input", node="dir", holds="campaign-summary", nargs="+", metavar="RUN",
+                help="campaign directories (ncgrasp table2 --out)")
+    path_option(p, "--out", role="output", node="dir", holds="reports", required=True, metavar="DIR",
+                help="output directory")
     p.add_argument("--name", default="table2-compare", help="results file name OUT/NAME.md (default table2-compare)")
 
 
+def _read_json(path: Path):
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise UsageError(f"{path}: not UTF-8 text (binary?)") from None
+    except OSError as exc:
+        raise UsageError(f"{path}: cannot read it ({exc.strerror or exc})") from None
+    except json.JSONDecodeError as exc:
+        raise UsageError(f"{path}: not JSON ({exc})") from None
+
+
+def _count(entry) -> bool:
+    return isinstance(entry, dict) and all(isinstance(entry.get(k), int) for k in ("k", "n"))
+
+
+def check_summary(summary, path: Path) -> dict:
+    """``summary`` if it has the shape this command reads (a table2 summary.json), else UsageError."""
+    if not isinstance(summary, dict):
+        raise UsageError(f"{path}: not a table2 summary (a JSON object), got {type(summary).__name__}")
+    missing = [k for k, t in (("cells", dict), ("grip", dict), ("campaign", dict)) if not isinstance(summary.get(k), t)]
+    if missing or not summary["cells"]:
+        raise UsageError(f"{path}: not a table2 summary (no {', '.join(missing) or 'cells'})")
+    for cell, c in summary["cells"].items():
+        outcomes = c.get("outcomes") if isinstance(c, dict) else None
+        if not (isinstance(outcomes, dict) and _count(c.get("total_success"))
+                and _count(c.get("fail_motion_planning_incl_perception"))
+                and all(_count(outcomes.get(k)) for k in ("fail_sliding", "success_sliding"))):
+            raise UsageError(f"{path}: cell {cell!r} lacks its outcome counts (not a table2 summary?)")
+    if not all(isinstance(g, dict) for g in summary["grip"].values()):
+        raise UsageError(f"{path}: its grip block is not a table2 summary's")
+    return summary
+
+
+def _commit(camp: Path) -> str:
+    """The short commit (and source hash) campaign.json records, or ``unknown``."""
+    if not camp.is_file():
+        return "unknown"
+    fp = _read_json(camp)
+    code = (fp.get("fingerprint") or {}).get("code") if isinstance(fp, dict) else None
+    if not isinstance(code, dict):
+        raise UsageError(f"{camp}: not a campaign fingerprint (no fingerprint.code)")
+    commit = str(code.get("git_commit") or "unknown")[:7]
+    source = code.get("source_sha256")
+    return commit + (f", source {str(source)[:8]}" if source else "-dirty" if code.get("uncommitted_sha256") else "")
+
+
 def read_summary(run) -> tuple[str, dict]:
-    """(label, summary.json) of a campaign directory."""
+    """(label, summary.json) of a campaign directory (UsageError for a missing or bad file)."""
     d = Path(run)
     path = d / "summary.json"
     if not path.is_file():
         raise UsageError(f"{run}: no summary.json there (give a `ncgrasp table2 --out` directory)")
-    try:
-        summary = json.loads(path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise UsageError(f"{path}: not JSON ({exc})") from None
-    commit = "unknown"
-    camp = d / "campaign.json"
-    if camp.is_file():
-        code = json.loads(camp.read_text(encoding="utf-8")).get("fingerprint", {}).get("code", {})
-        commit = (code.get("git_commit") or "unknown")[:7] + ("-dirty" if code.get("uncommitted_sha256") else "")
-    overrides = summary.get("campaign", {}).get("overrides") or []
-    label = f"`{run}` ({commit}" + (f"; {' '.join(overrides)}" if overrides else "") + ")"
+    summary = check_summary(_read_json(path), path)
+    commit = _commit(d / "campaign.json")
+    overrides = summary["campaign"].get("overrides") or []
+    label = f"`{run}` ({commit}" + (f"; {' '.join(map(str, overrides))}" if overrides else "") + ")"
     return label, summary
 
 
@@ -135,6 +177,6 @@ def compare_markdown(runs: list[tuple[str, dict]]) -> str:
 def run(args: argparse.Namespace) -> int:
     if not NAME_RE.match(args.name):
         raise UsageError(f"--name {args.name!r}: use lower-case letters, digits, - and _")
-    check_output_dir(args.out)
+    check_output_names(args.out, (f"{args.name}.md", f"{args.name}.md.json"))  # --out: checked while parsing
     runs = [read_summary(r) for r in args.runs]
     return publish_results(args.out, args.name, compare_markdown(runs))

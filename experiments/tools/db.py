@@ -15,8 +15,9 @@ from __future__ import annotations
 import argparse
 import time
 
-from ncgrasp.experiments.errors import UsageError, check_output_dir, make_output_dir, seed_arg
+from ncgrasp.experiments.errors import UsageError, check_output_dir, make_output_dir
 from ncgrasp.experiments.tools.plan import check_scale
+from ncgrasp.experiments.options import MAX_GRASPS, count_option, list_option, path_option, seed_option
 import ncgrasp.models.objects as mo
 from ncgrasp.planning.grasp import database_cache
 from ncgrasp.planning.grasp.mesh_checks import MeshError
@@ -27,16 +28,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     b = sub.add_parser("build", help="build grasp databases (all objects x both planners by default)")
     b.set_defaults(_label="db build")
     where = b.add_mutually_exclusive_group(required=True)
-    where.add_argument("--out", help="output directory")
+    path_option(where, "--out", role="output", node="dir", holds="reports", help="output directory")
     where.add_argument("--cache", action="store_true",
                        help="build into the per-user cache ($NCGRASP_CACHE_DIR or ~/.cache/ncgrasp)")
-    b.add_argument("--grasps", type=int, default=100, help="grasps per database (default 100)")
-    b.add_argument("--seed", type=seed_arg, default=0, help="seed (default 0)")
-    b.add_argument("--objects", nargs="+", default=None,
+    count_option(b, "--grasps", low=1, high=MAX_GRASPS, default=100, help="grasps per database (default 100)")
+    seed_option(b, "--seed", default=0, help="seed (default 0)")
+    path_option(b, "--objects", role="input", node="file", holds="mesh", objects=True, nargs="+", default=None,
                    help="shipped object names or mesh files (default: all five shipped objects)")
     b.add_argument("--scale", type=float, default=1.0,
                    help="multiply mesh files' coordinates by this (0.001 for millimetres; default 1)")
-    b.add_argument("--planners", nargs="+", default=["nc", "random"], choices=["nc", "random", "random_topk"])
+    list_option(b, "--planners", item="planner", default=["nc", "random"], choices=["nc", "random", "random_topk"])
 
 
 def run(args: argparse.Namespace) -> int:

@@ -14,38 +14,50 @@ import argparse
 
 from ncgrasp.experiments.errors import UsageError, check_object_names, make_output_dir
 from ncgrasp.experiments.results_md import markdown_table, write_results
+from ncgrasp.experiments.options import list_option, path_option, seeds_option
 from ncgrasp.station.ik_diagnosis import diagnose, kind
+from ncgrasp.station.scenario import ScenarioError, load_scenario
 
+PLANNERS = ("nc", "random")
 KINDS = ("solved", "hand_blocked_at_contact", "hand_blocked_preshape_only", "hand_free_arm_fails", "unreached")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--objects", required=True, help="comma-separated, e.g. duck,bottle")
-    parser.add_argument("--planners", default="nc,random", help="comma-separated subset of nc,random")
-    parser.add_argument("--seeds", required=True, help="comma-separated trial seeds")
+    list_option(parser, "--objects", item="object", sep=",", required=True, example="box",
+                help="comma-separated, e.g. duck,bottle")
+    list_option(parser, "--planners", item="planner", sep=",", default="nc,random", example="random",
+                item_type=_planner, help="comma-separated subset of nc,random")
+    seeds_option(parser, "--seeds", max_items=1000, required=True, help="comma-separated trial seeds")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     parser.add_argument("--quiet", action="store_true", help="summary lines only")
-    parser.add_argument("--out", required=True, metavar="DIR", help="output directory: diagnose-ik.md")
+    path_option(parser, "--out", role="output", node="dir", holds="reports", required=True, metavar="DIR",
+                help="output directory: diagnose-ik.md")
 
 
-def _split(text: str, what: str) -> list[str]:
-    items = [x for x in text.split(",") if x]
-    if not items:
-        raise UsageError(f"--{what} is empty")
-    return items
+def _planner(text: str) -> str:
+    if text not in PLANNERS:
+        raise argparse.ArgumentTypeError(f"unknown planner {text!r} (choose from {', '.join(PLANNERS)})")
+    return text
+
+
+def _check_scenarios(objects, planners, overrides) -> None:
+    """Every trial's scenario with the ``--set`` overrides, before any work."""
+    for item in overrides:
+        key = item.partition("=")[0].strip()
+        if key in ("object_name", "planner", "seed"):
+            raise UsageError(f"--set {key}=...: use --objects, --planners or --seeds")
+    for obj in objects:
+        for planner in planners:
+            try:
+                load_scenario(None, [f"object_name={obj}", f"planner={planner}", *overrides])
+            except ScenarioError as exc:
+                raise UsageError(f"--set: {exc}") from None
 
 
 def run(args: argparse.Namespace) -> int:
-    objects = check_object_names(_split(args.objects, "objects"))
-    planners = _split(args.planners, "planners")
-    bad = [p for p in planners if p not in ("nc", "random")]
-    if bad:
-        raise UsageError(f"unknown planner(s) {', '.join(bad)} (choose from nc, random)")
-    try:
-        seeds = [int(x) for x in _split(args.seeds, "seeds")]
-    except ValueError:
-        raise UsageError(f"--seeds must be comma-separated integers, got {args.seeds!r}") from None
-    out = make_output_dir(args.out)
+    objects = check_object_names(args.objects)
+    planners, seeds = list(args.planners), list(args.seeds)  # parsed and checked by their option kinds
+    _check_scenarios(objects, planners, args.set)
     total: dict[str, int] = {}
     table = []
     for obj in objects:
@@ -67,5 +79,5 @@ def run(args: argparse.Namespace) -> int:
     table.append(["total", "", "", sum(total.values()), *(total.get(k, 0) for k in KINDS)])
     md = markdown_table(["object", "planner", "seed", "candidates", *KINDS], table,
                         align=["l", "l", "r", "r"] + ["r"] * len(KINDS))
-    write_results(out, "diagnose-ik", md)
+    write_results(make_output_dir(args.out), "diagnose-ik", md)  # --out: checked while parsing
     return 0

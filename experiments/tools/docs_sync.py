@@ -24,6 +24,7 @@ from pathlib import Path
 
 from ncgrasp.experiments.errors import UsageError
 from ncgrasp.experiments.results_md import read_sidecar
+from ncgrasp.experiments.options import path_option
 from ncgrasp.models.fileio import write_atomic
 
 __all__ = ["begin_marker", "end_marker", "sync_text", "sync_page"]
@@ -66,31 +67,46 @@ def sync_text(page: str, content: str, meta: dict, append: bool = True) -> str:
     return page[:a] + block + page[b:]
 
 
+def _read_text(path: Path) -> str:
+    """A UTF-8 text file; ValueError naming it otherwise."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not UTF-8 text (byte {exc.start}); a docs page or results file is Markdown") from None
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read it ({exc.strerror or exc})") from None
+
+
 def sync_page(page_path: str | Path, results: list[str | Path], append: bool = True) -> list[str]:
-    """Sync every results file into the page; -> the names synced (in order)."""
+    """Sync every results file into the page; -> the names synced (in order).
+
+    Every file is read and every region built before the page is written (atomically, by
+    the one writer: a page that is not a regular file is refused).  Raises ValueError
+    naming the file for an unreadable page, results file or sidecar."""
     page_path = Path(page_path)
-    page = page_path.read_text(encoding="utf-8") if page_path.exists() else ""
+    page = _read_text(page_path) if page_path.exists() else ""
     names = []
     for md in map(Path, results):
         meta = read_sidecar(md)
-        page = sync_text(page, md.read_text(encoding="utf-8"), meta, append=append)
+        page = sync_text(page, _read_text(md), meta, append=append)
         names.append(meta["name"])
     write_atomic(page_path, page)
     return names
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("results", nargs="+", metavar="RESULT.md", help="results files (each with its .md.json)")
-    parser.add_argument("--page", required=True, help="the docs page, e.g. docs/results/planners.md")
+    path_option(parser, "results", role="input", node="file", holds="results-md", nargs="+", metavar="RESULT.md",
+                help="results files (each with its .md.json)")
+    path_option(parser, "--page", role="update", node="file", holds="markdown", required=True,
+                help="the docs page, e.g. docs/results/planners.md")
     parser.add_argument("--no-append", action="store_true", help="a name without markers in the page is an error")
 
 
 def run(args: argparse.Namespace) -> int:
-    for md in args.results:
-        if not Path(md).is_file():
-            raise UsageError(f"no such results file: {md}")
+    # the results files (regular, readable) and the page (absent or a regular file in a
+    # writable directory) were checked while parsing
     if not Path(args.page).parent.is_dir():
-        raise UsageError(f"the page's directory does not exist: {Path(args.page).parent}")
+        raise UsageError(f"--page {args.page}: its directory {Path(args.page).parent} does not exist")
     try:
         names = sync_page(args.page, args.results, append=not args.no_append)
     except ValueError as exc:

@@ -21,14 +21,14 @@ from __future__ import annotations
 import argparse
 import io
 import json
-from pathlib import Path
 
 import numpy as np
 from pydrake.geometry import Mesh, Meshcat, MeshcatParams, Rgba
 from pydrake.math import RigidTransform
 from pydrake.perception import BaseField, Fields, PointCloud
 
-from ncgrasp.experiments.errors import UsageError, check_object_names
+from ncgrasp.experiments.errors import UsageError, check_object_names, check_output_names, make_output_dir
+from ncgrasp.experiments.options import path_option, seed_option
 from ncgrasp.models.fileio import write_atomic
 import ncgrasp.models.objects
 from ncgrasp.station.perception.cloud import depth_to_points, transform, write_ply
@@ -36,10 +36,15 @@ from ncgrasp.station.scenario import ScenarioError, load_scenario
 from ncgrasp.station.trial import settle_for_perception
 
 
+#: what the command writes in --out
+OUTPUT_FILES = ("rgb.png", "depth.png", "cloud.ply", "object.ply", "pose.json", "perceive.html")
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--object", required=True, help="object name (ncgrasp.models.objects.names())")
-    parser.add_argument("--seed", type=int, default=0, help="trial seed (default 0)")
-    parser.add_argument("--out", required=True, help="output directory (created)")
+    seed_option(parser, "--seed", default=0, help="trial seed (default 0)")
+    path_option(parser, "--out", role="output", node="dir", holds="reports", required=True,
+                help="output directory (created)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="scenario override (repeatable)")
 
@@ -81,21 +86,16 @@ def _meshcat_page(scene_W, colors, X_est, X_true, mesh_path) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    (name,) = check_object_names([args.object])
-    if args.seed < 0:
-        raise UsageError("--seed must be >= 0")
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {out} exists and is not a directory")
-
+    (name,) = check_object_names([args.object])  # --seed and --out: checked while parsing
+    check_output_names(args.out, OUTPUT_FILES)
+    for item in args.overrides:
+        if item.partition("=")[0].strip() in ("object_name", "seed"):
+            raise UsageError(f"--set {item}: use --object / --seed")
     try:
         scenario = load_scenario(None, [f"object_name={name}", "perception.mode=rgbd", *args.overrides])
     except ScenarioError as exc:
-        raise UsageError(str(exc)) from None
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UsageError(f"cannot create --out {out}: {exc.strerror or exc}") from None
+        raise UsageError(f"--set: {exc}") from None
+    out = make_output_dir(args.out)
 
     rig, X_true, depth_seed = settle_for_perception(scenario, args.seed)
     capture = rig.perceiver.capture(rig.context, images=True)

@@ -14,7 +14,8 @@ from __future__ import annotations
 import argparse
 import math
 
-from ncgrasp.experiments.errors import UsageError, check_output_file, seed_arg
+from ncgrasp.experiments.errors import UsageError, check_output_file
+from ncgrasp.experiments.options import MAX_GRASPS, count_option, path_option, seed_option
 from ncgrasp.planning.grasp.database import GraspDatabase
 from ncgrasp.planning.grasp.database_cache import make_planner, resolve_object
 from ncgrasp.planning.grasp.mesh_checks import MeshError
@@ -23,16 +24,18 @@ from ncgrasp.planning.grasp.sampler import PlanStatus, PlannerParams
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--object", required=True, help="shipped object name or path of a mesh file")
+    path_option(parser, "--object", role="input", node="file", holds="mesh", objects=True, required=True,
+                help="shipped object name or path of a mesh file")
     parser.add_argument("--planner", required=True, choices=["nc", "random", "random_topk"])
-    parser.add_argument("--grasps", type=int, default=100, help="valid grasps to find (default 100)")
-    parser.add_argument("--seed", type=seed_arg, default=0, help="random seed (default 0)")
+    count_option(parser, "--grasps", low=1, high=MAX_GRASPS, default=100, help="valid grasps to find (default 100)")
+    seed_option(parser, "--seed", default=0, help="random seed (default 0)")
     parser.add_argument("--time-budget", type=float, default=120.0, help="stop after this many seconds")
     parser.add_argument("--scale", type=float, default=1.0,
                         help="multiply a mesh file's coordinates by this (0.001 for millimetres; default 1)")
     parser.add_argument("--selection", choices=["best", "first"], default=None,
                         help="NC planner: best-of-K (default) or the first admissible configuration per point")
-    parser.add_argument("--out", required=True, help="output grasp database (.json)")
+    path_option(parser, "--out", role="output", node="file", holds="grasp-db", required=True,
+                help="output grasp database (.json)")
 
 
 def run(args: argparse.Namespace) -> int:

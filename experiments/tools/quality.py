@@ -42,10 +42,11 @@ import sys
 from pathlib import Path
 
 from ncgrasp.experiments.errors import UsageError, check_output_file
+from ncgrasp.experiments.options import count_option, path_option
 from ncgrasp.models.fileio import write_atomic
 from ncgrasp.planning.grasp.database_cache import resolve_object
 from ncgrasp.planning.grasp.mesh_checks import MeshError
-from ncgrasp.planning.metric.friction import DEFAULT_EDGES_3D
+from ncgrasp.planning.metric.friction import DEFAULT_EDGES_3D, MAX_EDGES_3D, MIN_EDGES_3D
 from ncgrasp.planning.metric.quality import Contact, DEFAULT_K, DEFAULT_MU, DEFAULT_TORQUE_SCALE, Grasp, MetricParams, evaluate_batch, object_torque_scale
 from ncgrasp.planning.metric.wrench_space import MAX_LINF_CANDIDATES, linf_candidates
 
@@ -66,22 +67,24 @@ MIN_TORQUE_SCALE = 1e-6
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--input", required=True, metavar="FILE", help="grasps as JSON Lines or one JSON object")
-    parser.add_argument("--output", metavar="FILE", help="write the JSON lines here instead of stdout")
+    path_option(parser, "--input", role="input", node="file", holds="grasps", required=True, metavar="FILE",
+                help="grasps as JSON Lines or one JSON object")
+    path_option(parser, "--output", role="output", node="file", holds="grasps", metavar="FILE",
+                help="write the JSON lines here instead of stdout")
     parser.add_argument("--mu", type=float, default=DEFAULT_MU, help=f"friction coefficient (default {DEFAULT_MU})")
     parser.add_argument("--k", type=float, default=DEFAULT_K,
                         help=f"cone expansion gain k, m: zeta = k max(kappa, 0) (default {DEFAULT_K})")
-    parser.add_argument("--edges", type=int, default=DEFAULT_EDGES_3D,
-                        help=f"friction pyramid edges in 3D (default {DEFAULT_EDGES_3D}; 2D always uses 2)")
+    count_option(parser, "--edges", low=MIN_EDGES_3D, high=MAX_EDGES_3D, default=DEFAULT_EDGES_3D,
+                 help=f"friction pyramid edges in 3D (default {DEFAULT_EDGES_3D}; 2D always uses 2)")
     parser.add_argument("--torque-scale", type=float, default=DEFAULT_TORQUE_SCALE,
                         help=f"torque scale lambda, m: torque / lambda (default {DEFAULT_TORQUE_SCALE})")
     parser.add_argument("--com", type=float, nargs="+", metavar="X",
                         help="centre of mass (torque reference), 2 or 3 numbers (default: origin)")
-    parser.add_argument("--object", metavar="NAME|MESH",
+    path_option(parser, "--object", role="input", node="file", holds="mesh", objects=True, metavar="NAME|MESH",
                         help="take the centre of mass and lambda (its largest centre-of-mass-to-vertex distance) "
                              "from a shipped object or a mesh file (overrides --com and --torque-scale)")
-    parser.add_argument("--workers", default="auto",
-                        help=f"processes: an integer >= 1, or 'auto' (all cores from {AUTO_PARALLEL_MIN} grasps)")
+    count_option(parser, "--workers", low=1, high=MAX_WORKERS, words=("auto",), default="auto",
+                 help=f"processes, or 'auto' (all cores from {AUTO_PARALLEL_MIN} grasps)")
 
 
 # ------------------------------------------------------------------ parsing

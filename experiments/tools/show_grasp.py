@@ -22,6 +22,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from ncgrasp import models
 from ncgrasp.experiments.errors import UsageError, check_output_file
+from ncgrasp.experiments.options import MAX_GRASPS, count_option, path_option
 from ncgrasp.models.fileio import write_atomic
 from ncgrasp.planning.grasp.database import DatabaseError, GraspDatabase
 from ncgrasp.planning.grasp.database_cache import resolve_object
@@ -33,10 +34,13 @@ CONE_LENGTH = 0.03
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--db", required=True, help="grasp database (.json)")
-    parser.add_argument("--rank", type=int, default=0, help="rank by the planner's ranking (0 = best)")
-    parser.add_argument("--mesh", default=None, help="mesh file (default: the shipped object of the database)")
-    parser.add_argument("--out", required=True, help="output HTML file")
+    path_option(parser, "--db", role="input", node="file", holds="grasp-db", required=True,
+                help="grasp database (.json)")
+    count_option(parser, "--rank", low=0, high=MAX_GRASPS - 1, default=0,
+                 help="rank by the planner's ranking (0 = best)")
+    path_option(parser, "--mesh", role="input", node="file", holds="mesh", default=None,
+                help="mesh file (default: the shipped object of the database)")
+    path_option(parser, "--out", role="output", node="file", holds="html", required=True, help="output HTML file")
 
 
 def _cone_segments(p, n, kappa, mu, k, expanded):

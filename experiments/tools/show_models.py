@@ -11,7 +11,6 @@ hidden layer that can be switched on in the Meshcat controls.
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from pydrake.geometry import Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatVisualizerParams, Role
 from pydrake.math import RigidTransform
@@ -21,6 +20,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from ncgrasp import models
 from ncgrasp.experiments.errors import check_output_dir, make_output_dir
+from ncgrasp.experiments.options import path_option
 from ncgrasp.models import dora_hand
 from ncgrasp.models.fileio import write_atomic
 import ncgrasp.models.objects as objects
@@ -40,7 +40,8 @@ CAMERA_TARGET = (0.55, -0.15, 0.45)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--out", type=Path, required=True, help="output directory (models.html is written there)")
+    path_option(parser, "--out", role="output", node="dir", holds="reports", required=True,
+                help="output directory (models.html is written there)")
     parser.add_argument("--collision", action="store_true",
                         help="also add the collision geometry as a hidden 'collision' layer")
 

@@ -27,7 +27,8 @@ from pathlib import Path
 
 from pydrake.geometry import Meshcat, MeshcatParams
 
-from ncgrasp.experiments.errors import UsageError, check_output_file, seed_arg
+from ncgrasp.experiments.errors import UsageError
+from ncgrasp.experiments.options import count_option, path_option, seed_option
 from ncgrasp.planning.grasp.database import DatabaseError
 from ncgrasp.planning.grasp.mesh_checks import MeshError
 from ncgrasp.station import trial as station_trial
@@ -38,16 +39,26 @@ from ncgrasp.station.scenario import ScenarioError, load_scenario
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--object", help="object name (duck, bottle, doralogo, box, cylinder)")
     parser.add_argument("--planner", choices=["nc", "random"], help="whose grasp database to use")
-    parser.add_argument("--seed", type=seed_arg, help="trial seed (default: the scenario's seed)")
-    parser.add_argument("--scenario", help="a scenario YAML file (partial; merged over the defaults)")
+    seed_option(parser, "--seed", help="trial seed (default: the scenario's seed)")
+    path_option(parser, "--scenario", role="input", node="file", holds="scenario",
+                help="a scenario YAML file (partial; merged over the defaults)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="override a scenario value, e.g. --set plant.time_step=0.003 (repeatable)")
     parser.add_argument("--meshcat", action="store_true", help="visualize in Meshcat (localhost) and keep serving")
-    parser.add_argument("--record", metavar="OUT.html", help="write a standalone Meshcat HTML replay of the trial")
-    parser.add_argument("--indent", type=int, default=1, help="JSON indentation (default 1)")
+    path_option(parser, "--record", role="output", node="file", holds="html", metavar="OUT.html",
+                help="write a standalone Meshcat HTML replay of the trial")
+    count_option(parser, "--indent", low=0, high=16, default=1, help="JSON indentation (default 1)")
+
+
+#: scenario keys an explicit option sets (``--set`` must not: it would silently win)
+_OPTION_KEYS = {"object_name": "--object", "planner": "--planner", "seed": "--seed"}
 
 
 def _scenario(args):
+    for item in args.overrides:
+        key = item.partition("=")[0].strip()
+        if key in _OPTION_KEYS:
+            raise UsageError(f"--set {key}=...: use {_OPTION_KEYS[key]} (as table2 does)")
     overrides = []
     if args.object:
         overrides.append(f"object_name={args.object}")
@@ -72,9 +83,7 @@ def _database(scenario, station_trial):
 def run(args: argparse.Namespace) -> int:
     scenario = _scenario(args)
     seed = scenario.seed if args.seed is None else args.seed
-    record = check_output_file(args.record, "--record") if args.record else None
-    if args.indent < 0:
-        raise UsageError(f"--indent must be >= 0, got {args.indent}")
+    record = args.record  # --record, --seed, --indent: checked while parsing
 
     _database(scenario, station_trial)
 

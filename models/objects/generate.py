@@ -46,6 +46,7 @@ from scipy.spatial import ConvexHull
 
 from ncgrasp.models.objects import names as object_names
 from ncgrasp.models.objects import shapes
+from ncgrasp.models.fileio import write_atomic
 
 DEFAULT_OUT = Path(__file__).resolve().parent
 
@@ -93,7 +94,7 @@ def write_obj(path: Path, vertices: np.ndarray, faces: np.ndarray) -> None:
     lines = [f"# ncgrasp models/objects/generate.py: {len(vertices)} vertices, {len(faces)} faces, metres\n"]
     lines += [f"v {_fmt(x)} {_fmt(y)} {_fmt(z)}\n" for x, y, z in np.asarray(vertices, float)]
     lines += [f"f {a + 1} {b + 1} {c + 1}\n" for a, b, c in np.asarray(faces, int)]
-    path.write_text("".join(lines), encoding="utf-8")
+    write_atomic(path, "".join(lines))
 
 
 def read_obj(path: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -335,7 +336,7 @@ def generate(out: Path = DEFAULT_OUT, only: list[str] | None = None,
             # that regenerating from committed pieces gives identical bytes.
             pieces = [read_obj(tmp / f"collision_{k:02d}.obj") for k in range(len(pieces))]
             info = object_info(name, mesh, shape, pieces)
-            (tmp / f"{name}.sdf").write_text(_sdf_text(name, info), encoding="utf-8")
+            write_atomic(tmp / f"{name}.sdf", _sdf_text(name, info))
             if odir.exists():
                 shutil.rmtree(odir)
             os.replace(tmp, odir)
@@ -349,7 +350,7 @@ def generate(out: Path = DEFAULT_OUT, only: list[str] | None = None,
         for p in sorted(odir.iterdir()):
             files[f"{name}/{p.name}"] = _sha256(p)
     infos = {n: infos[n] for n in object_names() if n in infos}
-    info_path.write_text(json.dumps(infos, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+    write_atomic(info_path, json.dumps(infos, indent=1, sort_keys=True) + "\n")
     manifest = {
         "generator": "models/objects/generate.py",
         "decomposition": {n: methods[n] for n in object_names() if n in methods},
@@ -360,7 +361,7 @@ def generate(out: Path = DEFAULT_OUT, only: list[str] | None = None,
         "objects.json": _sha256(info_path),
         "files": dict(sorted(files.items())),
     }
-    manifest_path.write_text(json.dumps(manifest, indent=1) + "\n", encoding="utf-8")
+    write_atomic(manifest_path, json.dumps(manifest, indent=1) + "\n")
     return manifest
 
 
