@@ -219,8 +219,11 @@ def _path_checker(kind: PathKind, what: str) -> Callable[[str], object]:
             return text
         try:
             path = check(text, what)
-        except UsageError as exc:
-            raise argparse.ArgumentTypeError(str(exc)) from None
+        except UsageError as exc:  # argparse names the option itself ("argument --out: ...")
+            msg = str(exc)
+            for prefix in (f"{what} ", f"{what}: "):
+                msg = msg[len(prefix):] if msg.startswith(prefix) else msg
+            raise argparse.ArgumentTypeError(msg) from None
         return str(path) if kind.objects else path
     return parse
 

@@ -22,14 +22,15 @@ def _err(capsys):
 @pytest.mark.parametrize("args,needle", [
     (["--objects", "teapot"], "unknown object 'teapot'"),
     (["--planners", "greedy"], "unknown planner 'greedy'"),
-    (["--trials", "0"], "--trials must be a positive integer"),
-    (["--trials", "-3"], "--trials must be a positive integer"),
-    (["--workers", "0"], "--workers must be in [1, 256], got 0"),
+    (["--trials", "0"], "argument --trials: must be an integer in [1, 100000], got '0'"),
+    (["--trials", "-3"], "argument --trials: must be an integer in [1, 100000], got '-3'"),
+    (["--workers", "0"], "argument --workers: must be an integer in [1, 256], got '0'"),
     (["--seed", "-1"], "argument --seed: a seed must be an integer in [0, 2^32), got -1"),
     (["--timeout", "0"], "--timeout must be in (0, 1e6] seconds, got 0.0"),
     (["--executor", "dask"], "needs --scheduler"),
     (["--set", "novalue"], "not key=value"),
-    (["--grasp-db-dir", "/nonexistent-dir"], "missing grasp database"),
+    (["--grasp-db-dir", "/nonexistent-dir"], "/nonexistent-dir: no such directory"),
+    (["--grasp-db-dir", "."], "missing grasp database"),
 ])
 def test_bad_arguments_exit_2_with_one_line(tmp_path, capsys, args, needle):
     # unknown objects are checked against the models package only for the
@@ -45,7 +46,7 @@ def test_unwritable_out_dir(tmp_path, capsys):
     blocker.write_text("not a directory")
     rc = main(["table2", "--out", str(blocker / "sub")] + FAKE)
     assert rc == 2
-    assert "is not writable" in _err(capsys)
+    assert f"{blocker} is not a directory" in _err(capsys)
 
 
 def test_unreachable_scheduler(tmp_path, capsys):

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 from pathlib import Path
 
 from ncgrasp.experiments.errors import UsageError, check_output_names
@@ -28,6 +29,9 @@ from ncgrasp.experiments.results_md import NAME_RE, publish_results
 from ncgrasp.experiments.options import path_option
 
 __all__ = ["read_summary", "compare_markdown"]
+
+#: the results files a table2 run writes (compare-tables must not replace them in a compared run)
+_RUN_RESULTS = ("table2", "metric_vs_outcome")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -178,5 +182,8 @@ def run(args: argparse.Namespace) -> int:
     if not NAME_RE.match(args.name):
         raise UsageError(f"--name {args.name!r}: use lower-case letters, digits, - and _")
     check_output_names(args.out, (f"{args.name}.md", f"{args.name}.md.json"))  # --out: checked while parsing
+    if args.name in _RUN_RESULTS and os.path.realpath(args.out) in {os.path.realpath(r) for r in args.runs}:
+        raise UsageError(f"--name {args.name} --out {args.out}: that would replace the run's own {args.name}.md; "
+                         "choose another --name or --out")
     runs = [read_summary(r) for r in args.runs]
     return publish_results(args.out, args.name, compare_markdown(runs))
