@@ -122,7 +122,7 @@ def _one_error_line(capsys):
     (["--record", "sucess:2"], "unknown selector 'sucess'"),
     (["--record", "first:2", "--report-only"], "exclude each other"),
     (["--record", "first:1", "--trial-fn", "campaign_fakes:fake_trial"], "cannot record replays"),
-    (["--hold", "/nonexistent-hold-dir"], "--hold: /nonexistent-hold-dir is not a directory"),
+    (["--hold", "/nonexistent-hold-dir"], "--hold: /nonexistent-hold-dir: no such directory"),
 ])
 def test_cli_bad_record_or_hold_is_one_line_exit_2(tmp_path, capsys, args, needle):
     base = ["table2", "--out", str(tmp_path / "o"), "--trial-fn", FAKE, "--no-progress", "--trials", "1"]

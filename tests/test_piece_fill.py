@@ -71,3 +71,16 @@ def test_piece_fill_markdown_rows():
                    ("box", "nc contacts", fill_summary(np.zeros(0)))])
     assert "| duck | concave-edge points | +0.50 / +1.70 / +2.00 | 33 % | 3 |" in md
     assert "| box | nc contacts | — |" in md
+
+
+def test_a_probe_grasp_count_plans_in_memory_not_in_the_cache(tmp_path, monkeypatch, capsys):
+    """``piece-fill --grasps N`` other than the station's count is a probe: it plans the
+    databases it measures in memory and leaves nothing in the user's cache (issue 27)."""
+    from ncgrasp.experiments.cli import main
+
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    monkeypatch.setenv("NCGRASP_CACHE_DIR", str(cache))
+    assert main(["piece-fill", "--objects", "box", "--planners", "random", "--grasps", "3"]) == 0
+    assert "| box | random contacts (3 grasps) |" in capsys.readouterr().out
+    assert list(cache.iterdir()) == []

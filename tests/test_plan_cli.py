@@ -29,7 +29,7 @@ def test_bad_mesh_exits_2_with_one_line(tmp_path):
 
 
 # trimesh's OBJ reader drops the faces of a NaN vertex, leaving a degenerate mesh
-@pytest.mark.parametrize("content, why", [(None, ("no such mesh file",)),
+@pytest.mark.parametrize("content, why", [(None, ("m.obj: no such file",)),
                                           ("garbage", ("cannot read mesh", "empty")),
                                           ("nan", ("NaN", "degenerate"))])
 def test_other_bad_meshes_exit_2(tmp_path, capsys, content, why):

@@ -122,7 +122,7 @@ def _c3(**over):
     (json.dumps(G3D) + "\n{not json\n", ["line 2", "invalid JSON"]),
     ("", ["is empty"]),
     ("  \n\n", ["is empty"]),
-    (None, ["cannot read", "no such file"]),
+    (None, ["--input", "no such file"]),
 ])
 def test_bad_input_gives_one_line_and_status_2(tmp_path, capsys, text, expect):
     _bad(tmp_path, capsys, text, expect=expect)
@@ -138,7 +138,7 @@ def test_bad_flags(tmp_path, capsys):
 
 def test_directory_as_input(tmp_path, capsys):
     rc, _, err = _run(capsys, "--input", str(tmp_path))
-    assert rc == 2 and len(err.strip().splitlines()) == 1 and "cannot read" in err
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and "is a directory, not a file" in err
 
 
 def test_real_program_smoke(tmp_path):

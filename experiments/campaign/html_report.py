@@ -29,7 +29,7 @@ from ncgrasp.experiments.campaign.report import LOADED_FINGER_N, ROW_LABELS, cel
 from ncgrasp.experiments.campaign.report_plots import outcome_bars_svg, roc_svg, slip_svg
 from ncgrasp.experiments.campaign.rows import METRIC_KEYS
 from ncgrasp.experiments.campaign.stats import wilson
-from ncgrasp.experiments.errors import UsageError, read_jsonl_rows
+from ncgrasp.experiments.errors import UsageError
 from ncgrasp.models.fileio import write_atomic
 
 HOLD_SUMMARY = "summary.md"
@@ -93,8 +93,10 @@ class HoldSection:
     has_log: bool = False
 
 
-def check_hold_dir(directory: Path) -> None:
-    """Raise :class:`UsageError` (one line) unless *directory* holds a hold test's summary.md."""
+def check_hold_dir(directory: Path, rows: bool = True) -> None:
+    """Raise :class:`UsageError` (one line) unless *directory* holds a hold test's readable
+    summary.md and (``rows``: before a campaign starts) a hold.jsonl, if any, with at least one
+    readable row: a few corrupt lines are counted in the report, a file of nothing else is refused."""
     d = Path(directory)
     if not d.is_dir():
         raise UsageError(f"--hold: {d} is not a directory (expected the output of ncgrasp hold-test)")
@@ -104,30 +106,44 @@ def check_hold_dir(directory: Path) -> None:
         (d / HOLD_SUMMARY).read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise UsageError(f"--hold: cannot read {d / HOLD_SUMMARY} ({getattr(exc, 'strerror', None) or exc})") from None
-    if (d / HOLD_LOG).exists():
-        read_jsonl_rows(d / HOLD_LOG, "--hold", ("object", "planner"))
+    if rows and (d / HOLD_LOG).exists():
+        found, bad = _hold_rows(d / HOLD_LOG)
+        if not found:
+            raise UsageError(f"--hold: {d / HOLD_LOG} holds no readable row ({bad} unreadable line(s))")
+
+
+def _hold_rows(log: Path) -> tuple[list[dict], int]:
+    """(the JSON-object rows of a hold.jsonl, the number of other non-blank lines)."""
+    try:
+        text = log.read_bytes().decode("utf-8", errors="replace")
+    except OSError as exc:
+        raise UsageError(f"--hold: cannot read {log} ({exc.strerror or exc})") from None
+    rows, bad = [], 0
+    for line in text.splitlines():
+        if not line.strip():
+            continue
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError:
+            bad += 1
+            continue
+        if isinstance(row, dict):
+            rows.append(row)
+        else:
+            bad += 1
+    return rows, bad
 
 
 def load_hold(directory: Path) -> HoldSection:
-    """Read a hold-test directory (see :func:`check_hold_dir`); corrupt hold.jsonl lines are counted, not fatal."""
-    check_hold_dir(directory)
+    """Read a hold-test directory (see :func:`check_hold_dir`); corrupt hold.jsonl lines are counted, not
+    fatal (the directory was checked before the campaign; the report at its end must not fail)."""
+    check_hold_dir(directory, rows=False)
     d = Path(directory)
     sec = HoldSection(d, (d / HOLD_SUMMARY).read_text(encoding="utf-8", errors="replace"))
     log = d / HOLD_LOG
     if log.is_file():
         sec.has_log = True
-        for line in log.read_text(encoding="utf-8", errors="replace").splitlines():
-            if not line.strip():
-                continue
-            try:
-                row = json.loads(line)
-            except json.JSONDecodeError:
-                sec.bad_lines += 1
-                continue
-            if isinstance(row, dict):
-                sec.rows.append(row)
-            else:
-                sec.bad_lines += 1
+        sec.rows, sec.bad_lines = _hold_rows(log)
     return sec
 
 
