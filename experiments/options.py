@@ -201,8 +201,10 @@ def check_input_file_or_dir(value, what: str = "input") -> Path:
 
 
 def _check_update_file(value, what: str) -> Path:
+    """A file read, then rewritten (a docs page): absent, or a readable regular file (not a
+    symbolic link), in a directory it can be written in."""
     path = Path(value)
-    if _lmode(path) is not None and not Path(path).is_symlink() and path.exists():
+    if path.exists() and not path.is_symlink():
         check_input_file(path, what)
     return check_output_file(path, what)
 
