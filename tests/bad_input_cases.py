@@ -60,6 +60,8 @@ BASE: dict[tuple[str, ...], dict] = {
     ("bench-perception",): {"objects": ["box"], "seeds": ["0"]},
     ("table2",): {"objects": ["duck"], "planners": ["nc"], "trials": ["1"], "workers": ["1"], "no_progress": True,
                   "out": ["out"]},
+    ("sweep",): {"vary": ["hand.finger_torque_limit=0.3,0.6"], "objects": ["duck"], "planners": ["nc"],
+                 "trials": ["1"], "workers": ["1"], "no_progress": True, "out": ["out"]},
     ("diagnose-ik",): {"objects": ["box"], "planners": ["random"], "seeds": ["0"], "out": ["out"]},
     ("docs-sync",): {"results": ["{F}/res.md"], "page": ["page.md"]},
     ("hold-test",): {"object": ["box"], "planner": ["random"], "out": ["out"], "no_progress": True},

@@ -28,7 +28,8 @@ import os
 import pstats
 import time
 
-from ncgrasp.experiments.errors import UsageError, seed_arg
+from ncgrasp.experiments.errors import UsageError
+from ncgrasp.experiments.options import count_option, seed_option
 from ncgrasp.station.scenario import ScenarioError, load_scenario
 
 #: part -> (module, class or None, attribute names) timed as that part; the
@@ -88,11 +89,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     mode.add_argument("--hold", action="store_true", help="profile one hold-test grasp's protocol")
     parser.add_argument("--object", default="duck")
     parser.add_argument("--planner", default="nc", choices=("nc", "random"))
-    parser.add_argument("--seed", type=seed_arg, default=2, help="trial seed (--trial; default 2)")
-    parser.add_argument("--grasp-index", type=int, default=0,
-                        help="--hold: which of the lab's selected grasps (top 1 + 1 random; default 0)")
+    seed_option(parser, "--seed", default=2, help="trial seed (--trial; default 2)")
+    count_option(parser, "--grasp-index", low=0, high=1, default=0,
+                 help="--hold: which of the lab's selected grasps (top 1 + 1 random; default 0)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
-    parser.add_argument("--cprofile", type=int, default=0, metavar="N",
+    count_option(parser, "--cprofile", low=0, high=1000, default=0, metavar="N",
                         help="also print cProfile's N functions of largest own time (a second run)")
 
 

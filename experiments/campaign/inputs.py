@@ -98,6 +98,20 @@ def _database_parts(cfg: CampaignConfig, grasp_db: str | None) -> dict:
     return {cell: database_part(db) for cell, db in dbs.items()}
 
 
+def check_pinned_databases(cfg: CampaignConfig) -> None:
+    """Load (so validate) the databases that ``--grasp-db-dir`` pins, before any work.
+
+    Raises
+    ------
+    UsageError
+        A pinned file is missing, unreadable, or holds another object's or planner's grasps.
+    """
+    if cfg.grasp_db_dir is not None:
+        for obj in cfg.objects:
+            for pl in cfg.planners:
+                _load_pinned(grasp_db_path(cfg.grasp_db_dir, obj, pl), obj, pl, "--grasp-db-dir")
+
+
 def _load_pinned(path: Path, obj: str, planner: str, what: str):
     try:
         db = GraspDatabase.load(path)

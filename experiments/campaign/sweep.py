@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from ncgrasp.experiments.campaign.config import DEFAULT_TRIAL_FN, CampaignConfig, validate_config
+from ncgrasp.experiments.campaign.inputs import check_pinned_databases
 from ncgrasp.experiments.campaign.results_log import LOG_NAME
 from ncgrasp.experiments.campaign.sweep_grid import SweepPlan, check_points, plan_sweep
 from ncgrasp.experiments.campaign.sweep_report import write_sweep_report
@@ -92,6 +93,7 @@ def prepare_sweep(cfg: SweepConfig) -> tuple[SweepPlan, list[CampaignConfig]]:
     for c in configs:
         validate_config(c)
     check_points(plan, b.overrides, cells)
+    check_pinned_databases(b)
     _check_out(cfg, plan, configs)
     if b.executor == "dask" and not b.report_only:
         table2._make_executor(configs[0]).close()  # the scheduler answers before anything is written
