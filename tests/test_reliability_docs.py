@@ -12,6 +12,8 @@ from ncgrasp.planning.metric.wrench_space import MAX_LINF_CANDIDATES, linf_candi
 from ncgrasp.station.scenario import ranges_markdown
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "reliability.md"
+#: the generated bounds table, a page of its own
+BOUNDS_DOC = DOC.with_name("reliability_bounds.md")
 
 
 def test_the_scenario_ranges_table_is_the_codes():
@@ -34,7 +36,7 @@ def _between(text: str, name: str) -> str:
 
 
 def test_the_bounds_table_is_the_option_kinds_of_every_subcommand():
-    assert _between(DOC.read_text(), "bounds") == bounds_markdown(full_parser())
+    assert _between(BOUNDS_DOC.read_text(), "bounds") == bounds_markdown(full_parser())
 
 
 def test_the_one_writer_and_the_fingerprint_are_described_as_coded():

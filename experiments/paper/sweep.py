@@ -18,10 +18,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ncgrasp.experiments.campaign.config import CampaignConfig
-from ncgrasp.experiments.campaign.record import parse_record_spec
 from ncgrasp.experiments.campaign.sweep import SweepConfig, prepare_sweep, run_sweep
-from ncgrasp.experiments.errors import UsageError
 from ncgrasp.experiments.paper import table2
 
 
@@ -33,24 +30,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.set_defaults(out=Path("results/sweep"))
 
 
-def _base_config(args: argparse.Namespace) -> CampaignConfig:
-    record = None
-    if args.record is not None:
-        try:
-            record = parse_record_spec(args.record)
-        except ValueError as exc:
-            raise UsageError(str(exc)) from None
-    return CampaignConfig(objects=tuple(args.objects), planners=tuple(args.planners),
-                          n_trials=args.trials, master_seed=args.seed, out=args.out,
-                          workers=args.workers, executor=args.executor, scheduler=args.scheduler,
-                          resume=args.resume, timeout_s=args.timeout, trial_fn=args.trial_fn,
-                          overrides=tuple(args.overrides), connect_timeout_s=args.connect_timeout,
-                          grasp_db_dir=args.grasp_db_dir, report_only=args.report_only,
-                          record=record, hold_dir=args.hold_dir, retry_errors=args.retry_errors)
-
-
 def run(args: argparse.Namespace) -> int:
-    cfg = SweepConfig(_base_config(args), tuple(args.vary))
+    cfg = SweepConfig(table2.campaign_config(args), tuple(args.vary))
     prepared = prepare_sweep(cfg)  # every refusal before anything is created or printed
     plan = prepared[0]
     print(f"sweep: {len(plan.points)} point(s): " + "; ".join(p.name for p in plan.points))

@@ -224,20 +224,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "configuration errors are always re-run)")
 
 
-def run(args: argparse.Namespace) -> int:
+def campaign_config(args: argparse.Namespace) -> CampaignConfig:
+    """The campaign configuration of the parsed table2 options (also each sweep point's base).
+
+    Raises
+    ------
+    UsageError
+        A malformed ``--record`` spec.
+    """
     record = None
     if args.record is not None:
         try:
             record = parse_record_spec(args.record)
         except ValueError as exc:
             raise UsageError(str(exc)) from None
-    cfg = CampaignConfig(objects=tuple(args.objects), planners=tuple(args.planners),
-                         n_trials=args.trials, master_seed=args.seed, out=args.out,
-                         workers=args.workers, executor=args.executor, scheduler=args.scheduler,
-                         resume=args.resume, timeout_s=args.timeout, trial_fn=args.trial_fn,
-                         overrides=tuple(args.overrides), connect_timeout_s=args.connect_timeout,
-                         grasp_db_dir=args.grasp_db_dir, report_only=args.report_only,
-                         record=record, hold_dir=args.hold_dir, retry_errors=args.retry_errors)
+    return CampaignConfig(objects=tuple(args.objects), planners=tuple(args.planners),
+                          n_trials=args.trials, master_seed=args.seed, out=args.out,
+                          workers=args.workers, executor=args.executor, scheduler=args.scheduler,
+                          resume=args.resume, timeout_s=args.timeout, trial_fn=args.trial_fn,
+                          overrides=tuple(args.overrides), connect_timeout_s=args.connect_timeout,
+                          grasp_db_dir=args.grasp_db_dir, report_only=args.report_only,
+                          record=record, hold_dir=args.hold_dir, retry_errors=args.retry_errors)
+
+
+def run(args: argparse.Namespace) -> int:
+    cfg = campaign_config(args)
     res = run_campaign(cfg, progress=not args.no_progress)
     n_err = sum(r["outcome"] == "error" for r in res.rows)
     names = ", ".join(str(p) for p in res.outputs.values())
