@@ -46,9 +46,10 @@ def _tree(dst: Path, change_one_line: bool) -> Path:
 
 
 def _site_dirs() -> list[str]:
-    """This interpreter's site-packages directories (the dependencies), outside the checkout."""
-    return [p for p in sys.path if p.endswith(("site-packages", "dist-packages")) and Path(p).is_dir()
-            and ROOT not in Path(p).resolve().parents]
+    """This interpreter's site-packages directories (the dependencies; CI's venv lies inside the
+    checkout, in ``.ci/venv``).  They come after the new venv's own purelib on its path, so the
+    wheel's ncgrasp, not a copy installed there, is the one imported (asserted below)."""
+    return [p for p in sys.path if p.endswith(("site-packages", "dist-packages")) and Path(p).is_dir()]
 
 
 def _installed_code_part(src: Path, work: Path) -> dict:
@@ -62,10 +63,12 @@ def _installed_code_part(src: Path, work: Path) -> dict:
     py = venv / "bin" / "python"
     purelib = subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
                              capture_output=True, text=True, check=True).stdout.strip()
-    Path(purelib, "zz_ncgrasp_test_deps.pth").write_text("\n".join(_site_dirs()) + "\n")
     proc = subprocess.run([sys.executable, "-m", "pip", "--python", str(py), "install", "-q", "--no-deps",
                            "--no-index", str(whl)], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]
+    # after the install: seen through the .pth, an ncgrasp installed in this interpreter's
+    # site-packages (CI's) would count as already installed and the wheel would be skipped
+    Path(purelib, "zz_ncgrasp_test_deps.pth").write_text("\n".join(_site_dirs()) + "\n")
     code = ("import json, ncgrasp\n"
             "from ncgrasp.experiments.campaign.fingerprint import code_part\n"
             "print(json.dumps({'file': ncgrasp.__file__, 'code': code_part()}))\n")
