@@ -85,6 +85,9 @@ class PlantSettings:
     hydroelastic_modulus: float
     hydroelastic_resolution: float
     hunt_crossley_dissipation: float
+    #: ``filtered``: the simulation skips hand body pairs of one chain that cannot touch
+    #: (:mod:`ncgrasp.station.self_contact`); ``all``: it checks them every step
+    hand_chain_contact: Literal["filtered", "all"]
 
     def __post_init__(self):
         _positive("plant.time_step", self.time_step)

@@ -19,6 +19,7 @@ import pytest
 pytest.importorskip("pydrake", reason="the lift rig needs Drake")
 
 from cli_helpers import compare_runs, compared_markdown, run_ncgrasp  # noqa: E402
+from ncgrasp.experiments.cli import main as ncgrasp_main  # noqa: E402
 from ncgrasp.station.scenario import load_scenario  # noqa: E402
 
 GOLDEN_DBS = Path(__file__).resolve().parent / "golden" / "regression_dbs"
@@ -114,33 +115,41 @@ def test_welded_lab_refuses_a_palm_pose():
 
 
 def test_lift_test_cli_replays_a_campaign_row(open_hand_run, tmp_path):
-    """A one-row campaign (the fixture's settled pose and top-down grasp, perceived exactly)
-    replayed by the command: its files and table."""
+    """A one-row campaign replayed by the command: its files and table. The row is the
+    fixture's settled pose and top-down grasp, perceived 0.2 m too high, so the replay
+    closes on air as the fixture does (the grasp at the true pose would put the palm deep
+    into the bottle and the bin: tens of contact surfaces, minutes of simulation)."""
     run = open_hand_run
-    X_WO, X_WH = run["X_WO"], run["X_WH"]
+    X_WO = run["X_WO"]
     q = X_WO.rotation().ToQuaternion()
     pose = [q.w(), q.x(), q.y(), q.z(), *X_WO.translation()]
+    perceived = pose[:6] + [pose[6] + 0.2]
     row = {"trial_id": "bottle/random/0000", "object_name": "bottle", "planner": "random", "index": 0,
            "seed": 1, "master_seed": 0, "outcome": "fail_sliding",
            "result": {"grasp_id": run["row"]["id"], "phases": {"closed": 5.0}, "time_of_loss": 5.4,
-                      "perception": {"true_pose": pose, "estimated_pose": pose},
+                      "perception": {"true_pose": pose, "estimated_pose": perceived},
                       "drawn": {"friction": 0.5, "mass": 0.15, "finger_torque_limit": 0.3}}}
     src = tmp_path / "run"
     src.mkdir()
     (src / "trials.jsonl").write_text(json.dumps(row) + "\n")
+    db = ["--set", f"grasp_db={GOLDEN_DBS / 'bottle-random.json'}"]
+
+    def lift_test(out, *extra):
+        """In this process (the hand model's caches are warm): the command's exit code."""
+        return ncgrasp_main(["lift-test", "--from", str(src), "--out", str(out), "--no-progress", *db, *extra])
+
     out = tmp_path / "lift"
-    cmd = [sys.executable, "-m", "ncgrasp", "lift-test", "--from", str(src), "--out", str(out), "--no-progress",
-           "--set", f"grasp_db={GOLDEN_DBS / 'bottle-random.json'}"]
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
-    assert res.returncode == 0, res.stderr
+    assert lift_test(out) == 0
     rows = [json.loads(x) for x in (out / "lift.jsonl").read_text().splitlines()]
     assert len(rows) == 1 and rows[0]["trial_id"] == "bottle/random/0000"
-    assert rows[0]["status"] in ("held", "held_sliding", "lost")
+    assert rows[0]["status"] == "lost" and rows[0]["realisation"]["flanges_touching"] == 0
     assert rows[0]["station_loss_after_closed"] == pytest.approx(0.4)
     md = (out / "lift.md").read_text()
     assert "| bottle | random | 1 |" in md and (out / "lift.md.json").is_file()
-    # the process pool (each worker gets its source row with its job): the same rows, timings aside
-    pool = subprocess.run(cmd[:-4] + [str(tmp_path / "pool"), *cmd[-3:], "--workers", "2"],
+    # the process pool (a fresh process; each worker gets its source row with its job):
+    # the same rows, timings aside
+    pool = subprocess.run([sys.executable, "-m", "ncgrasp", "lift-test", "--from", str(src), "--out",
+                           str(tmp_path / "pool"), "--no-progress", *db, "--workers", "2"],
                           capture_output=True, text=True, timeout=600)
     assert pool.returncode == 0, pool.stderr
 
@@ -150,17 +159,15 @@ def test_lift_test_cli_replays_a_campaign_row(open_hand_run, tmp_path):
     assert untimed(tmp_path / "pool") == untimed(out)
     assert rows[0]["physics"]["torque_limit"] == 0.3 and rows[0]["physics"]["friction"] == 0.5
     # an override that fixes a drawn value replaces the trial's draw (and only that one)
-    fixed = subprocess.run(cmd[:-4] + [str(tmp_path / "fixed"), *cmd[-3:], "--set", "hand.finger_torque_limit.low=0.6",
-                                       "--set", "hand.finger_torque_limit.high=0.6"],
-                           capture_output=True, text=True, timeout=600)
-    assert fixed.returncode == 0, fixed.stderr
+    assert lift_test(tmp_path / "fixed", "--set", "hand.finger_torque_limit.low=0.6",
+                     "--set", "hand.finger_torque_limit.high=0.6") == 0
     (frow,) = [json.loads(x) for x in (tmp_path / "fixed" / "lift.jsonl").read_text().splitlines()]
     assert frow["physics"]["torque_limit"] == 0.6 and frow["physics"]["friction"] == 0.5
     assert "drawn torque limit replaced by 0.6" in (tmp_path / "fixed" / "lift.md").read_text()
     # a campaign whose recorded database is not the one the replay would load: refused
     (src / "campaign.json").write_text(json.dumps({"fingerprint": {"databases": {
         "bottle/random": {"payload_sha256": "0" * 64}}}}))
-    other = run_ncgrasp(*cmd[3:-4], tmp_path / "other", *cmd[-3:])
+    other = run_ncgrasp("lift-test", "--from", src, "--out", tmp_path / "other", "--no-progress", *db)
     assert other.returncode == 2 and "differs from the campaign's" in other.stderr
     # a run directory without trials.jsonl: one line, exit 2
     bad = run_ncgrasp("lift-test", "--from", tmp_path, "--out", tmp_path / "x")

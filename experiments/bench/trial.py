@@ -40,6 +40,8 @@ CONFIGS = {
     "hydro_4ms": ["plant.time_step=0.004"],   # the default scenario
     "hydro_5ms": ["plant.time_step=0.005"],
     "point_4ms": ["plant.time_step=0.004", "plant.contact_model=point"],
+    # the default plant checking every hand pair of one finger chain (station/self_contact.py)
+    "hydro_4ms_all_pairs": ["plant.time_step=0.004", "plant.hand_chain_contact=all"],
     # the perception modes at the default plant (select with --configs truth_noise,rgbd)
     "truth_noise": ["perception.mode=truth_noise"],
     "rgbd": ["perception.mode=rgbd"],
