@@ -252,7 +252,8 @@ def test_cli_small_run_outputs(tmp_path, capsys):
     from ncgrasp.experiments.cli import main
 
     out = tmp_path / "hold"
-    rc = main(["hold-test", "--object", "bottle", "--planner", "random", "--grasps", "1", "--seed", "0",
+    # seed 1: a random pick whose protocol costs 63 s of CPU (seed 0's costs 180 s)
+    rc = main(["hold-test", "--object", "bottle", "--planner", "random", "--grasps", "1", "--seed", "1",
                "--out", str(out), "--set", _db_override("bottle", "random"), "--set", "hand.closing=pd",
                "--no-progress", "--bench",
                "--name", "hold-smoke"])

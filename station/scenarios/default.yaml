@@ -17,7 +17,7 @@ plant:
   hydroelastic_modulus: 5.0e+6           # Pa, compliant hydroelastic modulus of object and hand (hydroelastic models only)
   hydroelastic_resolution: 0.01          # m, resolution hint for tessellated compliant / rigid geometry
   hunt_crossley_dissipation: 5.0         # s/m, contact dissipation of object, hand, bin, tray, floor (hydroelastic models only)
-  hand_chain_contact: filtered           # filtered | all: the simulation skips hand body pairs of one finger chain that cannot touch within the joint limits (station/self_contact.py; same forces, ~30 % less stepping)
+  hand_chain_contact: filtered           # filtered | all: the simulation skips hand body pairs of one finger chain that cannot touch within the joint limits (station/self_contact.py; the same contact forces)
 
 workcell:
   base_x: 0.0              # m, base position in world while picking (fixed)
