@@ -110,10 +110,13 @@ _BUILD = ("import sys; from ncgrasp.planning.grasp import database_cache; "
 
 
 def test_two_processes_building_at_once(tmp_path):
-    procs = [subprocess.Popen([sys.executable, "-c", _BUILD, str(tmp_path)], stdout=subprocess.PIPE, text=True)
+    """One of them plans (the build lock); the other waits and loads the file."""
+    procs = [subprocess.Popen([sys.executable, "-c", _BUILD, str(tmp_path)], stdout=subprocess.PIPE,
+                              stderr=subprocess.PIPE, text=True)
              for _ in range(2)]
-    outs = [p.communicate(timeout=300)[0].strip() for p in procs]
-    assert [p.returncode for p in procs] == [0, 0] and outs == ["2", "2"]
+    done = [p.communicate(timeout=300) for p in procs]
+    assert [p.returncode for p in procs] == [0, 0] and [out.strip() for out, _ in done] == ["2", "2"]
+    assert sum("building the bottle/random grasp database" in err for _, err in done) == 1, done
     files = list(tmp_path.glob("*.json"))
     assert len(files) == 1 and not list(tmp_path.glob(".*"))
     assert len(GraspDatabase.load(files[0])) == 2

@@ -8,14 +8,17 @@ metric parameter, the number of grasps, the seed, the schema version and the
 planners' :data:`ALGORITHM_VERSION` — so a
 changed mesh or parameter gets a new database and a cached one is never
 re-planned.  Builds write to a temporary file and ``os.replace`` it into place,
-so two processes building the same database at once both end with a complete
-file (the last rename wins; both contents are equal up to timing stats).
+and hold an exclusive lock on ``<file>.lock`` (POSIX ``flock``) while they plan:
+a second process that wants the same database waits for the first one's build and
+loads its file instead of planning it again.
 
 Location: ``$NCGRASP_CACHE_DIR``, else ``$XDG_CACHE_HOME/ncgrasp``, else
 ``~/.cache/ncgrasp``.
 """
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import hashlib
 import json
 import os
@@ -191,11 +194,48 @@ def get_or_build(object_name_or_mesh_path, planner: str, params: PlannerParams |
     sha = mesh_sha256(obj.mesh)
     key = cache_key(sha, planner, params, n_grasps, seed)
     path = _cache_dir(cache_dir) / f"{obj.name}-{planner}-{key[:20]}.json"
-    if path.exists():
+    db = _load_cached(path, sha)
+    if db is not None:
+        return db
+    with _build_lock(path):
+        db = _load_cached(path, sha)  # another process may have built it while this one waited
+        if db is not None:
+            return db
+        return _build_and_save(obj, planner, params, n_grasps, seed, path)
+
+
+def _load_cached(path: Path, sha: str) -> GraspDatabase | None:
+    """The database at ``path`` if it is there and valid for the mesh hash ``sha``, else None."""
+    if not path.exists():
+        return None
+    try:
+        return GraspDatabase.load(path, expected_mesh_sha256=sha)
+    except DatabaseError as exc:
+        print(f"ncgrasp: rebuilding the cached grasp database ({exc})", file=sys.stderr)
+        return None
+
+
+@contextlib.contextmanager
+def _build_lock(path: Path):
+    """An exclusive ``flock`` on ``<path>.lock`` for the duration of one build (released
+    when the process dies, so a killed build never blocks the next one). Where the file
+    system cannot lock, builds run unlocked, as before."""
+    lock_path = path.with_name(path.name + ".lock")
+    try:
+        handle = open(lock_path, "a+")
+    except OSError:
+        yield
+        return
+    with handle:
         try:
-            return GraspDatabase.load(path, expected_mesh_sha256=sha)
-        except DatabaseError as exc:
-            print(f"ncgrasp: rebuilding the cached grasp database ({exc})", file=sys.stderr)
+            fcntl.flock(handle, fcntl.LOCK_EX)
+        except OSError:
+            pass
+        yield
+
+
+def _build_and_save(obj: ResolvedObject, planner: str, params: PlannerParams, n_grasps: int, seed: int,
+                    path: Path) -> GraspDatabase:
     # first use: say so (it takes seconds to minutes, and later runs only load the file)
     print(f"ncgrasp: building the {obj.name}/{planner} grasp database ({n_grasps} grasps, seed {seed}) "
           f"-> {path} (once; later runs load it)", file=sys.stderr, flush=True)
