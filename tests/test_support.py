@@ -29,6 +29,19 @@ def _brute_depth(hand, planes, X_OH, q):
     return -planes.height(p_O).min(axis=0)
 
 
+def _brute_clear(hand, planes, sup, g):
+    """(K,) bool: the planes grasp ``g`` clears by brute force over every stage (open hand at the
+    grasp and at the pregrasp, the closing sweep at quarters, the planned angles) and whose
+    approach direction it allows."""
+    approach = g.X_OH[:3, 2]
+    X_pre = g.X_OH.copy()
+    X_pre[:3, 3] -= sup.approach_distance * approach
+    depths = [_brute_depth(hand, planes, g.X_OH, g.q_open), _brute_depth(hand, planes, X_pre, g.q_open),
+              _brute_depth(hand, planes, g.X_OH, g.q)]
+    depths += [_brute_depth(hand, planes, g.X_OH, g.q_open + s * (g.q - g.q_open)) for s in (0.25, 0.5, 0.75)]
+    return (np.max(depths, axis=0) <= sup.max_overlap + 1e-12) & (-(planes.normals @ approach) <= sup.max_approach_up)
+
+
 def test_box_rests_on_its_six_faces(box):
     planes = RestingPlanes.of(box, np.zeros(3))
     assert len(planes) == 6
@@ -102,14 +115,7 @@ def test_supported_planner_keeps_only_clear_grasps(hand):
                                                                                       evaluate_quality=False)
     assert len(res.grasps) == 8 and res.n_support_refused > 0
     for g in res.grasps:
-        approach = g.X_OH[:3, 2]
-        X_pre = g.X_OH.copy()
-        X_pre[:3, 3] -= sup.approach_distance * approach
-        depths = [_brute_depth(hand, planes, g.X_OH, g.q_open), _brute_depth(hand, planes, X_pre, g.q_open),
-                  _brute_depth(hand, planes, g.X_OH, g.q)]
-        depths += [_brute_depth(hand, planes, g.X_OH, g.q_open + s * (g.q - g.q_open)) for s in (0.25, 0.5, 0.75)]
-        clear = (np.max(depths, axis=0) <= sup.max_overlap + 1e-12) & (-(planes.normals @ approach) <= sup.max_approach_up)
-        assert clear.any()
+        assert _brute_clear(hand, planes, sup, g).any()
     free = RandomPlanner(box).plan(40, seed=5, evaluate_quality=False)
     assert free.n_support_refused == 0
     filt = SupportFilter(hand, planes, sup)
@@ -131,14 +137,7 @@ def test_census_counts_the_grasps_each_group_allows(hand):
     qo, qc = np.stack([g.q_open for g in grasps]), np.stack([g.q for g in grasps])
     brute = np.zeros((len(grasps), len(planes)), dtype=bool)
     for i, g in enumerate(grasps):
-        approach = g.X_OH[:3, 2]
-        X_pre = g.X_OH.copy()
-        X_pre[:3, 3] -= sup.approach_distance * approach
-        depths = [_brute_depth(hand, planes, g.X_OH, g.q_open), _brute_depth(hand, planes, X_pre, g.q_open),
-                  _brute_depth(hand, planes, g.X_OH, g.q)]
-        depths += [_brute_depth(hand, planes, g.X_OH, g.q_open + s * (g.q - g.q_open)) for s in (0.25, 0.5, 0.75)]
-        brute[i] = (np.max(depths, axis=0) <= sup.max_overlap + 1e-12) & (
-            -(planes.normals @ approach) <= sup.max_approach_up)
+        brute[i] = _brute_clear(hand, planes, sup, g)
     np.testing.assert_array_equal(filt.clear_planes(X, qo, qc), brute)
     fc_s = np.arange(len(grasps)) % 2 == 0
     fc_e = np.arange(len(grasps)) % 3 == 0

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import trimesh
 
+from ncgrasp.planning.checks import check_count, check_positive
 from ncgrasp.planning.grasp.hand import HandModel
 from ncgrasp.planning.grasp.mesh_checks import mesh_sha256, validate_mesh
 from ncgrasp.planning.grasp.mesh_geometry import SignedDistanceGrid, closest_points
@@ -53,11 +54,8 @@ class ClosingParams:
 
     def __post_init__(self):
         for name in ("angle_step", "contact_tol", "penetration_tol", "grid_spacing"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0):
-                raise ValueError(f"ClosingParams.{name} must be a positive number, got {v!r}")
-        if self.refine_iters < 0:
-            raise ValueError("ClosingParams.refine_iters must be >= 0")
+            check_positive(f"ClosingParams.{name}", getattr(self, name), finite=True)
+        check_count("ClosingParams.refine_iters", self.refine_iters)
 
 
 class ClosingStatus(enum.Enum):

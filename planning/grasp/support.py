@@ -47,6 +47,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+from ncgrasp.planning.checks import check_count, check_in_range, check_nonneg
 from ncgrasp.planning.grasp.hand import HandModel
 
 __all__ = ["SupportParams", "RestingPlanes", "SupportFilter", "GroupCensus", "census", "resting_down_directions"]
@@ -82,16 +83,11 @@ class SupportParams:
     group_angle_deg: float = 20.0
 
     def __post_init__(self):
-        if not (math.isfinite(self.max_overlap) and self.max_overlap >= 0.0):
-            raise ValueError(f"SupportParams.max_overlap must be >= 0 m, got {self.max_overlap!r}")
-        if not -1.0 <= self.max_approach_up <= 1.0:
-            raise ValueError(f"SupportParams.max_approach_up must lie in [-1, 1], got {self.max_approach_up!r}")
-        if not (math.isfinite(self.approach_distance) and self.approach_distance >= 0.0):
-            raise ValueError(f"SupportParams.approach_distance must be >= 0 m, got {self.approach_distance!r}")
-        if int(self.sweep_samples) != self.sweep_samples or self.sweep_samples < 0:
-            raise ValueError(f"SupportParams.sweep_samples must be an integer >= 0, got {self.sweep_samples!r}")
-        if not (math.isfinite(self.group_angle_deg) and 0.0 <= self.group_angle_deg <= 180.0):
-            raise ValueError(f"SupportParams.group_angle_deg must lie in [0, 180], got {self.group_angle_deg!r}")
+        check_nonneg("SupportParams.max_overlap", self.max_overlap, finite=True)
+        check_in_range("SupportParams.max_approach_up", self.max_approach_up, -1.0, 1.0)
+        check_nonneg("SupportParams.approach_distance", self.approach_distance, finite=True)
+        check_count("SupportParams.sweep_samples", self.sweep_samples)
+        check_in_range("SupportParams.group_angle_deg", self.group_angle_deg, 0.0, 180.0)
 
     def to_dict(self) -> dict:
         return asdict(self)

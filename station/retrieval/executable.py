@@ -46,6 +46,7 @@ import numpy as np
 from pydrake.math import RigidTransform
 
 from ncgrasp.models.hand_names import chain_link_name
+from ncgrasp.planning.checks import check_nonneg, check_positive
 from ncgrasp.station.retrieval.hand_points import HandPoints, load_hand_points
 from ncgrasp.station.retrieval.reach import ReachSphere
 from ncgrasp.station.retrieval.workcell_boxes import WorkcellBoxes, load_workcell_boxes
@@ -118,10 +119,8 @@ class ExecutableConfig:
 
     def __post_init__(self):
         for name in ("max_overlap", "point_spacing", "sweep_resolution"):
-            if not getattr(self, name) > 0.0:
-                raise ValueError(f"ExecutableConfig.{name} must be > 0 m, got {getattr(self, name)}")
-        if not self.approach_distance >= 0.0:
-            raise ValueError(f"ExecutableConfig.approach_distance must be >= 0 m, got {self.approach_distance}")
+            check_positive(f"ExecutableConfig.{name}", getattr(self, name))
+        check_nonneg("ExecutableConfig.approach_distance", self.approach_distance)
 
     @classmethod
     def from_scenario(cls, scenario, **overrides) -> "ExecutableConfig":
