@@ -543,13 +543,11 @@ class GraspSampler(abc.ABC):
         result.n_no_placement += int(np.count_nonzero(unplaced & ~penetrating))
         planes = None
         if self.support is not None and len(kept):   # resting planes the open hand clears
-            planes = np.zeros((n_b, len(self.support.planes)), dtype=bool)
-            group = self.support.groups[result.n_support_batches % len(self.support.groups)]
+            planes, cleared = self.support.screen_batch_preshapes(batch.X_OH, batch.q_open, kept,
+                                                                  result.n_support_batches)
             result.n_support_batches += 1
-            planes[kept] = self.support.preshape_planes(batch.X_OH[kept], batch.q_open[kept], group)
-            off = kept[~planes[kept].any(axis=1)]
-            result.n_support_refused += len(off)
-            kept = kept[planes[kept].any(axis=1)]
+            result.n_support_refused += len(kept) - len(cleared)
+            kept = cleared
         closed = [None] * n_b
         if len(kept):
             for b, r in zip(kept, close_fingers(self.hand, self.obj, batch.X_OH[kept], batch.q_open[kept],
@@ -578,11 +576,10 @@ class GraspSampler(abc.ABC):
             valid.append((b, r, contacts))
         if planes is not None and valid:
             rows = np.array([b for b, _, _ in valid])
-            clear = planes[rows] & self.support.closed_planes(batch.X_OH[rows], batch.q_open[rows],
-                                                                np.array([r.q for _, r, _ in valid]),
-                                                                planes[rows].any(axis=0))
-            result.n_support_refused += int(np.count_nonzero(~clear.any(axis=1)))
-            valid = [v for v, c in zip(valid, clear.any(axis=1)) if c]
+            clear = self.support.screen_closings(planes[rows], batch.X_OH[rows], batch.q_open[rows],
+                                                 np.array([r.q for _, r, _ in valid]))
+            result.n_support_refused += int(np.count_nonzero(~clear))
+            valid = [v for v, c in zip(valid, clear) if c]
         return valid
 
     def _keep_valid(self, valid: list, batch: CandidateBatch, base: int, n_grasps: int,

@@ -254,6 +254,24 @@ class SupportFilter:
             ok &= self._depth(X_OH, q_open + s * (q - q_open), keep) <= self.params.max_overlap
         return ok
 
+    def screen_batch_preshapes(self, X_OH: np.ndarray, q_open: np.ndarray, kept: np.ndarray,
+                               batch_index: int) -> tuple[np.ndarray, np.ndarray]:
+        """A sampler's first screen of one candidate batch (B candidates): which planes of the
+        batch's group (``groups[batch_index % len(groups)]``: the groups take turns, batch by
+        batch) the open hand of each candidate in ``kept`` (indices) clears.
+        -> (planes (B, K) bool, False outside ``kept``; the indices of ``kept`` that clear one)."""
+        planes = np.zeros((len(X_OH), len(self.planes)), dtype=bool)
+        group = self.groups[batch_index % len(self.groups)]
+        planes[kept] = self.preshape_planes(X_OH[kept], q_open[kept], group)
+        return planes, kept[planes[kept].any(axis=1)]
+
+    def screen_closings(self, planes: np.ndarray, X_OH: np.ndarray, q_open: np.ndarray,
+                        q: np.ndarray) -> np.ndarray:
+        """The second screen, after closing: (M,) bool, whether each of M closed candidates
+        clears, at the planned angles ``q`` and on the sweep, one of the planes it cleared in
+        its pre-shape (``planes`` (M, K) bool)."""
+        return (planes & self.closed_planes(X_OH, q_open, q, planes.any(axis=0))).any(axis=1)
+
     def clear_planes(self, X_OH: np.ndarray, q_open: np.ndarray, q: np.ndarray) -> np.ndarray:
         """(B, K) bool: the floors each grasp passes every test on (pre-shape at the grasp and the
         pregrasp, approach, closing sweep, planned angles): what the planners keep a grasp for."""
