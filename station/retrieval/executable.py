@@ -410,7 +410,21 @@ def _cells_gap(cells, X: np.ndarray, sdf, limit: float) -> tuple:
     cell's bound, an upper bound on the smallest sample's).  A pose none of whose cells
     can reach ``-limit`` is clear (gap = a lower bound).  The rest are evaluated point
     by point (exact), in batches that bound the temporaries' memory.
+
+    Poses are taken in blocks of about ``_CHUNK_POINTS`` cell centres: every result is a
+    function of its own pose, so the blocks change no value, and the temporaries stay a
+    few MB (unblocked, a body with thousands of cells at 3000 poses made arrays of up to
+    270 MB, which the allocator maps and zeroes afresh on every call).
     -> (gap (n,), point (n, 3): the attaining sample or cell centre, in W)."""
+    block = max(1, _CHUNK_POINTS // max(1, len(cells.centers)))
+    if len(X) <= block:
+        return _cells_gap_block(cells, X, sdf, limit)
+    parts = [_cells_gap_block(cells, X[i:i + block], sdf, limit) for i in range(0, len(X), block)]
+    return np.concatenate([g for g, _ in parts]), np.concatenate([p for _, p in parts])
+
+
+def _cells_gap_block(cells, X: np.ndarray, sdf, limit: float) -> tuple:
+    """:func:`_cells_gap` on one block of poses."""
     centers_W = np.matmul(cells.centers, np.swapaxes(X[:, :3, :3], -1, -2)) + X[:, None, :3, 3]   # (n, C, 3)
     d = sdf(centers_W)                                                                         # (n, C)
     upper, lower = d + cells.radii, d - cells.radii
