@@ -61,10 +61,19 @@ class WorkcellBoxes:
 
     def box_distance(self, k: int, p_W: np.ndarray) -> np.ndarray:
         """Signed distance of points to box ``k``: p_W (..., 3) -> (...), m."""
-        q = np.abs((np.asarray(p_W, dtype=float) - self.p_WB[k]) @ self.R_WB[k]) - self.half[k]  # p_B rows
-        x, y, z = q[..., 0], q[..., 1], q[..., 2]      # per component: numpy's reductions over a
-        ox, oy, oz = np.maximum(x, 0.0), np.maximum(y, 0.0), np.maximum(z, 0.0)   # length-3 axis are slow
-        return np.sqrt(ox * ox + oy * oy + oz * oz) + np.minimum(np.maximum(np.maximum(x, y), z), 0.0)
+        q = (np.asarray(p_W, dtype=float) - self.p_WB[k]) @ self.R_WB[k]      # p_B rows
+        np.abs(q, out=q)
+        q -= self.half[k]
+        inside = np.maximum(q[..., 0], q[..., 1], out=np.empty(q.shape[:-1]))  # per component: numpy's
+        np.maximum(inside, q[..., 2], out=inside)       # reductions over a length-3 axis are slow;
+        np.minimum(inside, 0.0, out=inside)             # in place: the temporaries of large batches
+        np.maximum(q, 0.0, out=q)                       # cost more than their arithmetic
+        np.multiply(q, q, out=q)
+        out = np.add(q[..., 0], q[..., 1], out=np.empty(q.shape[:-1]))
+        out += q[..., 2]
+        np.sqrt(out, out=out)
+        out += inside
+        return out[()]
 
     def distances(self, p_W: np.ndarray) -> np.ndarray:
         """Signed distance of points to every box: p_W (..., 3) -> (..., K), m."""
