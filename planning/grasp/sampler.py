@@ -17,7 +17,6 @@ budget can stop earlier (status ``TIME_BUDGET``).
 from __future__ import annotations
 
 import abc
-import enum
 import time
 from dataclasses import asdict, dataclass, field, replace
 
@@ -27,12 +26,13 @@ import trimesh
 from ncgrasp.models.hand_names import open_configuration
 from ncgrasp.models.real_hand import HELD_SPIN
 from ncgrasp.planning.grasp.hand import HandModel, load_hand_model
-from ncgrasp.planning.grasp.kinematic_closing import (ClosingParams, ClosingStatus, ObjectGeometry,
-                              close_fingers, prepare_object)
+from ncgrasp.planning.grasp.batch_closing import close_batch
+from ncgrasp.planning.grasp.kinematic_closing import ClosingParams, ObjectGeometry, prepare_object
+from ncgrasp.planning.grasp.plan_records import CandidateBatch, PlannedGrasp, PlanResult, PlanStatus
 from ncgrasp.planning.grasp.selection import SelectionRecord, best_index, screened_best
 from ncgrasp.planning.grasp.support import RestingPlanes, SupportFilter, SupportParams
 from ncgrasp.planning.metric import curvature, friction
-from ncgrasp.planning.metric.quality import (TORQUE_SCALE_RULE, Contact, Grasp, GraspQuality, MetricParams, evaluate,
+from ncgrasp.planning.metric.quality import (TORQUE_SCALE_RULE, Contact, Grasp, MetricParams, evaluate,
                               object_torque_scale)
 
 __all__ = ["PlannerParams", "PlanStatus", "CandidateBatch", "PlannedGrasp", "PlanResult",
@@ -95,110 +95,6 @@ class PlannerParams:
 
     def to_dict(self) -> dict:
         return asdict(self)
-
-
-class PlanStatus(str, enum.Enum):
-    COMPLETE = "complete"                      #: n_grasps valid grasps found
-    TIME_BUDGET = "time_budget"                #: stopped by the time budget
-    CANDIDATE_LIMIT = "candidate_limit"        #: stopped by max_candidates
-    NO_CONCAVE_REGION = "no_concave_region"    #: NC planner: the mesh has no concave edges
-
-
-@dataclass(frozen=True)
-class CandidateBatch:
-    """What :meth:`GraspSampler.propose` returns.
-
-    Attributes
-    ----------
-    X_OH : (b, 4, 4) — palm poses in O
-    q_open : (b, n_q) — open pre-shapes (rad)
-    close : tuple of int — the fingers that close (0-based)
-    fixed : tuple of length b, each None or a :class:`HandContact` placed by
-        construction (it replaces the closing's contact of that finger)
-    skip_clearance_finger : int or None — finger placed in contact on purpose,
-        checked against ``penetration_tol`` by the proposer itself
-    rejected : (b,) bool or None — candidates the proposer already found
-        penetrating (counted as open-hand penetrations, not closed)
-    no_placement : (b,) bool or None — candidates for which the proposer found
-        no admissible pose (counted in ``n_no_placement``, not closed)
-    group : (b,) int or None — best-of-K: rows with the same (non-decreasing) group id are
-        alternative configurations of ONE grasp, and the sampler keeps the best one by the
-        NC ranking key (:mod:`ncgrasp.planning.grasp.selection`); None: every row is a grasp of its own
-    tries : (b,) int or None — with ``group``: each row's index among its group's sampled
-        configurations (draw order)
-    n_tries : int — with ``group``: configurations sampled per point (K)
-    groups_per_point : int — with ``group``: group ids of one sampled point span
-        ``groups_per_point`` consecutive values (the NC planner's approach-direction bins:
-        group = point x bins + bin), so the point of a group is ``group // groups_per_point``
-    """
-
-    X_OH: np.ndarray
-    q_open: np.ndarray
-    close: tuple
-    fixed: tuple
-    skip_clearance_finger: int | None = None
-    rejected: np.ndarray | None = None
-    no_placement: np.ndarray | None = None
-    group: np.ndarray | None = None
-    tries: np.ndarray | None = None
-    n_tries: int = 1
-    groups_per_point: int = 1
-
-
-@dataclass(frozen=True)
-class PlannedGrasp:
-    """One valid grasp: three finger contacts, κ and both metrics.
-
-    Attributes
-    ----------
-    X_OH : (4, 4) — palm pose in O
-    q_open : (n_q,) — the open pre-shape it was closed from (rad)
-    q : (n_q,) — joint angles at contact (rad)
-    contacts : tuple of 3 HandContact — one per finger (its most distal touching flange)
-    kappa : (3, m) — κ along the m pyramid-edge directions at each contact (1/m)
-    quality : GraspQuality — standard and expanded (NC) metrics
-    candidate : int — index of the candidate in the seed's stream (best-of-K: of its group)
-    selection : SelectionRecord or None — best-of-K: how it was chosen among its group
-    """
-
-    X_OH: np.ndarray
-    q_open: np.ndarray
-    q: np.ndarray
-    contacts: tuple
-    kappa: np.ndarray
-    quality: GraspQuality
-    candidate: int
-    selection: SelectionRecord | None = None
-
-
-@dataclass
-class PlanResult:
-    """Outcome of one planning run."""
-
-    planner: str
-    status: PlanStatus
-    grasps: list
-    n_requested: int
-    n_candidates: int = 0
-    n_open_penetrating: int = 0
-    n_not_three_fingers: int = 0
-    n_no_placement: int = 0          #: NC: edge points none of whose finger-1 placements was admissible
-    n_kappa_failed: int = 0          #: valid closings dropped because mesh_kappa raised
-    n_configurations: int = 0        #: best-of-K: configurations closed (candidates count groups)
-    n_evaluated: int = 0             #: best-of-K: configurations scored (three contacts and κ)
-    n_support_refused: int = 0       #: configurations that clear no resting plane (PlannerParams.support)
-    n_support_batches: int = 0       #: batches tested against the resting planes (batch i: group i mod G)
-    time_s: float = 0.0
-    time_generate_s: float = 0.0     #: proposing + closing + contact extraction
-    time_propose_s: float = 0.0      #: the part of time_generate_s spent in propose()
-    time_evaluate_s: float = 0.0     #: κ + standard and NC metrics
-    time_kappa_s: float = 0.0        #: the part of time_evaluate_s spent computing κ
-    time_rank_s: float = 0.0         #: best-of-K: the part spent ranking configurations (NC hulls, screening)
-    message: str = ""
-
-    @property
-    def grasps_per_s(self) -> float:
-        return len(self.grasps) / self.time_s if self.time_s > 0 else 0.0
 
 
 def contact_directions(normal: np.ndarray, m: int) -> tuple:
@@ -528,59 +424,9 @@ class GraspSampler(abc.ABC):
         return int(np.clip(np.ceil(1.3 * (n_grasps - len(result.grasps)) / rate), 8, p.batch_size))
 
     def _close_batch(self, batch: CandidateBatch, result: PlanResult) -> list:
-        """Close the hand on every admissible candidate of ``batch`` and keep those with
-        one contact per finger; counts the others in ``result``.
-
-        Returns
-        -------
-        list of (b, ClosingResult, contacts) — b the candidate's index in the batch
-        """
-        p = self.params
-        n_b = len(batch.X_OH)
-        penetrating = np.zeros(n_b, dtype=bool) if batch.rejected is None else np.asarray(batch.rejected)
-        unplaced = np.zeros(n_b, dtype=bool) if batch.no_placement is None else np.asarray(batch.no_placement)
-        kept = np.flatnonzero(~penetrating & ~unplaced)
-        result.n_no_placement += int(np.count_nonzero(unplaced & ~penetrating))
-        planes = None
-        if self.support is not None and len(kept):   # resting planes the open hand clears
-            planes, cleared = self.support.screen_batch_preshapes(batch.X_OH, batch.q_open, kept,
-                                                                  result.n_support_batches)
-            result.n_support_batches += 1
-            result.n_support_refused += len(kept) - len(cleared)
-            kept = cleared
-        closed = [None] * n_b
-        if len(kept):
-            for b, r in zip(kept, close_fingers(self.hand, self.obj, batch.X_OH[kept], batch.q_open[kept],
-                                                batch.close, p.closing,
-                                                skip_clearance_finger=batch.skip_clearance_finger,
-                                                required_fingers=batch.close)):
-                closed[b] = r
-        result.n_candidates += n_b if batch.group is None else int(batch.group[-1]) // batch.groups_per_point + 1
-        result.n_configurations += len(kept) if batch.group is not None else 0
-        valid = []
-        for b, r in enumerate(closed):
-            if unplaced[b] and not penetrating[b]:   # counted in n_no_placement, not closed
-                continue
-            if planes is not None and r is None and not penetrating[b]:   # counted in n_support_refused
-                continue
-            if r is None or r.status is ClosingStatus.OPEN_HAND_PENETRATES:
-                result.n_open_penetrating += 1
-                continue
-            if r.status is ClosingStatus.MISSING_FINGER:
-                result.n_not_three_fingers += 1
-                continue
-            contacts = self._finger_contacts(r.contacts, batch.fixed[b])
-            if contacts is None:
-                result.n_not_three_fingers += 1
-                continue
-            valid.append((b, r, contacts))
-        if planes is not None and valid:
-            rows = np.array([b for b, _, _ in valid])
-            clear = self.support.screen_closings(planes[rows], batch.X_OH[rows], batch.q_open[rows],
-                                                 np.array([r.q for _, r, _ in valid]))
-            result.n_support_refused += int(np.count_nonzero(~clear))
-            valid = [v for v, c in zip(valid, clear) if c]
-        return valid
+        """:func:`ncgrasp.planning.grasp.batch_closing.close_batch` of this sampler: ->
+        [(b, ClosingResult, contacts)] for the candidates with one contact per finger."""
+        return close_batch(self, batch, result)
 
     def _keep_valid(self, valid: list, batch: CandidateBatch, base: int, n_grasps: int,
                     evaluate_quality: bool, result: PlanResult) -> None:
