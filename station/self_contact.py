@@ -15,7 +15,7 @@ contact force. The palm and a finger's front link *can* touch (a finger curled b
 about 67 degrees at both joints reaches the palm: the same test finds the overlap),
 and pairs of two fingers can too (fingers closing on nothing meet): both stay checked.
 
-The exclusion is applied per context (:func:`exclude_apart_pairs`), to the simulation's
+The exclusion is applied per context (:func:`apply_hand_chain_contact`), to the simulation's
 contexts only: planning contexts keep the model's filters, so every planning decision
 is unchanged. ``plant.hand_chain_contact: all`` (:mod:`ncgrasp.station.scenario`)
 keeps every pair, for a side-by-side check.
@@ -29,36 +29,6 @@ from ncgrasp.models.real_hand import FINGERS, PALM, link_name
 #: (inboard, outboard) body names, per finger, that cannot touch within the joint limits
 APART = tuple(pair for f in FINGERS for pair in ((PALM, link_name(f, "middle")),
                                                  (link_name(f, "back"), link_name(f, "front"))))
-
-
-def chain_parents(plant, instance) -> dict:
-    """``{body index: parent body index}`` over the joints of ``instance`` that join two of
-    its own bodies (its root body, welded to another instance or the world, maps to
-    nothing)."""
-    bodies = set(plant.GetBodyIndices(instance))
-    parents = {}
-    for ji in plant.GetJointIndices(instance):
-        joint = plant.get_joint(ji)
-        if joint.child_body().index() in bodies and joint.parent_body().index() in bodies:
-            parents[joint.child_body().index()] = joint.parent_body().index()
-    return parents
-
-
-def chain_pairs(plant, instance) -> list[tuple]:
-    """Pairs ``(ancestor, descendant)`` of body indices of ``instance``, the ancestor at
-    least two joints inboard of the descendant: the pairs of one chain that Drake does
-    not filter. For the hand: the palm with each finger's middle and front links, and
-    each finger's back link with its front link (the ``middle`` finger's back link is
-    welded to the palm). :data:`APART` is the subset that cannot touch."""
-    parents = chain_parents(plant, instance)
-    pairs = []
-    for body in plant.GetBodyIndices(instance):
-        ancestor = parents.get(body)
-        ancestor = parents.get(ancestor) if ancestor is not None else None
-        while ancestor is not None:
-            pairs.append((ancestor, body))
-            ancestor = parents.get(ancestor)
-    return pairs
 
 
 def apart_pairs(plant, instance) -> list[tuple]:
@@ -83,3 +53,14 @@ def exclude_apart_pairs(plant, scene_graph, instance, root_contexts) -> int:
         for declaration in declarations:
             manager.Apply(declaration)
     return len(declarations)
+
+
+def apply_hand_chain_contact(scenario, plant, scene_graph, instance, root_contexts) -> int:
+    """The scenario's ``plant.hand_chain_contact`` on a simulation's ``root_contexts``:
+    ``filtered`` excludes the :data:`APART` pairs (:func:`exclude_apart_pairs`), ``all``
+    keeps every pair. -> the number of body pairs excluded (0 for ``all``).
+
+    Call it on simulation contexts only; planning contexts keep every pair."""
+    if scenario.plant.hand_chain_contact == "filtered":
+        return exclude_apart_pairs(plant, scene_graph, instance, root_contexts)
+    return 0

@@ -24,9 +24,39 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig  # n
 from pydrake.systems.framework import DiagramBuilder  # noqa: E402
 
 from ncgrasp import models  # noqa: E402
-from ncgrasp.station.self_contact import apart_pairs, chain_pairs, chain_parents  # noqa: E402
+from ncgrasp.station.self_contact import apart_pairs  # noqa: E402
 
 MAX_DEPTH = 9
+
+
+def chain_parents(plant, instance) -> dict:
+    """``{body index: parent body index}`` over the joints of ``instance`` that join two of
+    its own bodies (its root body, welded to another instance or the world, maps to
+    nothing)."""
+    bodies = set(plant.GetBodyIndices(instance))
+    parents = {}
+    for ji in plant.GetJointIndices(instance):
+        joint = plant.get_joint(ji)
+        if joint.child_body().index() in bodies and joint.parent_body().index() in bodies:
+            parents[joint.child_body().index()] = joint.parent_body().index()
+    return parents
+
+
+def chain_pairs(plant, instance) -> list[tuple]:
+    """Pairs ``(ancestor, descendant)`` of body indices of ``instance``, the ancestor at
+    least two joints inboard of the descendant: the pairs of one chain that Drake does
+    not filter. For the hand: the palm with each finger's middle and front links, and
+    each finger's back link with its front link (the ``middle`` finger's back link is
+    welded to the palm). :data:`ncgrasp.station.self_contact.APART` is the subset that cannot touch."""
+    parents = chain_parents(plant, instance)
+    pairs = []
+    for body in plant.GetBodyIndices(instance):
+        ancestor = parents.get(body)
+        ancestor = parents.get(ancestor) if ancestor is not None else None
+        while ancestor is not None:
+            pairs.append((ancestor, body))
+            ancestor = parents.get(ancestor)
+    return pairs
 
 
 @pytest.fixture(scope="module")

@@ -39,7 +39,7 @@ import ncgrasp.models.objects
 from ncgrasp.station.build import add_hand_drive, add_tactile_sensor, configure_instance_contact, plant_config
 from ncgrasp.station.closing.command import ClosingCommand, approach_preshape, closing_command
 from ncgrasp.station.hold.preshape import clear_preshape
-from ncgrasp.station.self_contact import exclude_apart_pairs
+from ncgrasp.station.self_contact import apply_hand_chain_contact
 from ncgrasp.station.hold.push import ObjectPush, PushProfile
 from ncgrasp.station.pick_candidates import RANKING
 from ncgrasp.station.scenario import Scenario
@@ -245,8 +245,8 @@ class HoldLab:
         """The default context (reset source), the simulator's context and its plant context."""
         self.default_context = self.diagram.CreateDefaultContext()
         self.context = self.diagram.CreateDefaultContext()
-        if self.scenario.plant.hand_chain_contact == "filtered":
-            exclude_apart_pairs(self.plant, self.scene_graph, self.hand, (self.default_context, self.context))
+        apply_hand_chain_contact(self.scenario, self.plant, self.scene_graph, self.hand,
+                                 (self.default_context, self.context))
         self.simulator = Simulator(self.diagram, self.context)
         self.plant_context = self.plant.GetMyMutableContextFromRoot(self.context)
 

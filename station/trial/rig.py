@@ -24,7 +24,7 @@ from ncgrasp.station.perception.look import LookError, LookPlan, plan_look
 from ncgrasp.station.perception.step import Perceiver
 from ncgrasp.station.pinned import PinnedProbe
 from ncgrasp.station.retrieval.search import Retriever
-from ncgrasp.station.self_contact import exclude_apart_pairs
+from ncgrasp.station.self_contact import apply_hand_chain_contact
 from ncgrasp.station.scenario import Scenario
 from ncgrasp.station.task import PickPlanner
 from ncgrasp.station.timeline import CommandSource, HandStep, Timeline
@@ -78,8 +78,8 @@ class TrialRig:
         self.default_context = self.diagram.CreateDefaultContext()
         self.context = self.diagram.CreateDefaultContext()
         self.plan_context = self.diagram.CreateDefaultContext()
-        if scenario.plant.hand_chain_contact == "filtered":  # simulation contexts only: planning unchanged
-            exclude_apart_pairs(plant, self.scene_graph, self.hand, (self.default_context, self.context))
+        # simulation contexts only: the planning context keeps every pair
+        apply_hand_chain_contact(scenario, plant, self.scene_graph, self.hand, (self.default_context, self.context))
         self.simulator = Simulator(self.diagram, self.context)
         self.planner = PickPlanner(plant, plant.GetMyContextFromRoot(self.plan_context), self.scene_graph,
                                    self.scene_graph.GetMyContextFromRoot(self.plan_context), scenario,
