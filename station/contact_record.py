@@ -13,7 +13,7 @@ how many fingers or joints the hand has.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.multibody.tree import BodyIndex
@@ -35,6 +35,9 @@ class ContactSample:
     other_N : (F,) float — per flange, the sum over other partner bodies of each one's net force
     palm_object_N, palm_other_N : float — the same for the non-flange hand bodies together
     partners : tuple of str — model instance names of the non-object partners in contact
+    hand_on_object_W : (3,) float — the hand's net contact force on the object, world frame W
+    support_on_object_W : (3,) float — every other body's net contact force on the object (bin,
+        floor, tray), W; gravity is not included
     """
 
     object_N: np.ndarray
@@ -42,6 +45,8 @@ class ContactSample:
     palm_object_N: float
     palm_other_N: float
     partners: tuple
+    hand_on_object_W: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    support_on_object_W: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
 
 class HandContacts:
@@ -83,11 +88,14 @@ class HandContacts:
         """The forces in the context's state."""
         F = len(self.flange_names)
         net: dict[tuple[int, int], np.ndarray] = {}          # (hand slot, partner body) -> force on the hand
+        on_object = {True: np.zeros(3), False: np.zeros(3)}  # from the hand?, -> net force on the object
         for a, b, f_B in self._pairs(plant_context):
-            for hand_body, partner, f in ((b, a, f_B), (a, b, -f_B)):
-                slot = self._slot.get(hand_body)
+            for body, partner, f in ((b, a, f_B), (a, b, -f_B)):   # f: the force on ``body``
+                slot = self._slot.get(body)
                 if slot is not None:
                     net[(slot, partner)] = net.get((slot, partner), 0.0) + f
+                elif body == self._object:
+                    on_object[partner in self._slot] += f
         obj, other = np.zeros(F + 1), np.zeros(F + 1)
         partners = set()
         for (slot, partner), f in net.items():
@@ -97,14 +105,21 @@ class HandContacts:
                 other[slot] += float(np.linalg.norm(f))
                 body = self._plant.get_body(BodyIndex(partner))
                 partners.add(self._plant.GetModelInstanceName(body.model_instance()))
-        return ContactSample(obj[:F], other[:F], float(obj[F]), float(other[F]), tuple(sorted(partners)))
+        return ContactSample(obj[:F], other[:F], float(obj[F]), float(other[F]), tuple(sorted(partners)),
+                             on_object[True], on_object[False])
 
 
-def summarize(flange_names, times, samples, t_lifted: float) -> dict:
+def summarize(flange_names, times, samples, t_lifted: float, weight_N: float | None = None) -> dict:
     """The trial's contact record from samples (ascending ``times``, s) starting at the end of
     closing: the forces at the end of closing, the extremes through the lift (samples up to
     ``t_lifted``) and whether a finger pressed on something else than the object with more
-    than :data:`FINGER_ON_BIN_N` at the end of closing."""
+    than :data:`FINGER_ON_BIN_N` at the end of closing.
+
+    With the object's weight ``weight_N`` (N, > 0), ``hand_lift_share_at_closed`` is the
+    upward (+z of W) component of the hand's net force on the object at the end of closing
+    over the weight: 1 when the hand alone carries the object, 0 when the bin's floor carries
+    all of it, negative when the fingers press the object into the floor. A grasp whose share
+    is below 1 must take over the rest of the weight when the lift takes the floor away."""
     if not samples:
         raise ValueError("summarize needs at least one sample")
     s0 = samples[0]
@@ -115,7 +130,9 @@ def summarize(flange_names, times, samples, t_lifted: float) -> dict:
         "flanges": list(flange_names),
         "at_closed": {"object_N": s0.object_N.tolist(), "other_N": s0.other_N.tolist(),
                       "palm_object_N": s0.palm_object_N, "palm_other_N": s0.palm_other_N,
-                      "partners": list(s0.partners)},
+                      "partners": list(s0.partners),
+                      "hand_on_object_W": np.asarray(s0.hand_on_object_W, dtype=float).tolist(),
+                      "support_on_object_W": np.asarray(s0.support_on_object_W, dtype=float).tolist()},
         "lift": {"samples": len(lift), "object_N_max": obj.max(axis=0).tolist(),
                  "object_N_at_lifted": lift[-1].object_N.tolist(),
                  "object_total_N_min": float(obj.sum(axis=1).min()),
@@ -125,4 +142,6 @@ def summarize(flange_names, times, samples, t_lifted: float) -> dict:
                  "partners": sorted({p for s in lift for p in s.partners})},
         "finger_on_bin_N": FINGER_ON_BIN_N,
         "finger_on_bin_at_closed": bool(np.any(s0.other_N > FINGER_ON_BIN_N)),
+        "hand_lift_share_at_closed": (float(s0.hand_on_object_W[2]) / weight_N
+                                      if weight_N is not None and weight_N > 0 else None),
     }

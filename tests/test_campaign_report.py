@@ -160,3 +160,25 @@ def test_grip_uses_the_objects_forces_and_counts_fingers_on_the_bin():
     assert g["closed_finger_on_bin"] == 1 and g["closed_recorded"] == 3 and g["finger_on_bin_N"] == [2.0]
     md = table2_markdown(summarize(rows, ["duck"], ["nc"], {}))
     assert "| finger on bin |" in md and "| 1 of 3 (> 2 N) |" in md
+
+
+def test_grip_counts_planned_force_closure_and_the_hands_share_of_the_weight():
+    """*in force closure* counts the executed grasps whose planned standard metric is in force
+    closure; *hand's share of the weight* is the median of the records' shares and how many
+    pressed the object into the floor (share < 0)."""
+    def row(i, share, fc):
+        contacts = {"flanges": ["f"], "at_closed": {"object_N": [1.0], "other_N": [0.0]},
+                    "finger_on_bin_N": 2.0, "finger_on_bin_at_closed": False, "hand_lift_share_at_closed": share}
+        return {"trial_id": f"duck/nc/{i:04d}", "object_name": "duck", "planner": "nc", "index": i,
+                "outcome": "fail_sliding", "engine_error": None, "grasp_metrics": None,
+                "result": {"time_of_loss": None, "phases": {}, "slip": {"max_distance": 0.1}, "contacts": contacts,
+                           "grasp_metrics": {"standard": {"force_closure": fc}}}}
+
+    rows = [row(0, -2.7, True), row(1, 0.3, False), row(2, 0.9, False), row(3, None, False)]
+    g = summarize(rows, ["duck"], ["nc"], {})["grip"]["duck/nc"]
+    assert g["executed_force_closure"] == 1 and g["executed_with_standard"] == 4
+    assert g["closed_lift_shares"] == 3 and g["closed_pressed_down"] == 1
+    assert g["closed_lift_share_median"] == pytest.approx(0.3)
+    md = table2_markdown(summarize(rows, ["duck"], ["nc"], {}))
+    assert "| in force closure | hand's share of the weight |" in md
+    assert "| 1 of 4 | median 0.30; < 0 in 1 of 3 |" in md

@@ -132,6 +132,10 @@ def test_forces_go_to_the_object_or_the_floor(contact_model):
         f_M = np.asarray(info.F_Ac_W().translational())
         on_obj += f_M if body_M.index() == obj.index() else (-f_M if body_N.index() == obj.index() else 0.0)
     assert np.linalg.norm(on_obj) == pytest.approx(s.object_N[i_obj], rel=1e-9)
+    # the object touches only the hand: its net force from the hand is that same vector, and
+    # nothing else supports it (the hand's own contacts with the floor boxes are not the object's)
+    np.testing.assert_allclose(s.hand_on_object_W, on_obj, rtol=1e-9, atol=1e-12)
+    assert np.all(s.support_on_object_W == 0.0), s
 
 
 def _sample(obj, other, palm_other=0.0):
@@ -161,3 +165,20 @@ def test_summary_reads_the_end_of_closing_and_the_lift_window():
     assert rec["finger_on_bin_at_closed"]
     with pytest.raises(ValueError):
         summarize(names, [], [], 1.0)
+
+
+def test_summary_gives_the_hands_share_of_the_weight_at_the_end_of_closing():
+    """share = the hand's upward force on the object / its weight: negative when the fingers
+    press the object into the floor, 1 when the hand carries it (first sample only)."""
+    def at(f_hand, f_support):
+        s = _sample([1.0, 1.0], [0.0, 0.0])
+        return ContactSample(s.object_N, s.other_N, 0.0, 0.0, (), np.asarray(f_hand, float),
+                             np.asarray(f_support, float))
+    pressed = summarize(("a", "b"), [0.0, 0.1], [at([0.1, -0.4, -1.2], [-0.1, 0.4, 1.65]),
+                                                 at([0.0, 0.0, 0.45], [0.0, 0.0, 0.0])], 1.0, weight_N=0.45)
+    assert pressed["hand_lift_share_at_closed"] == pytest.approx(-1.2 / 0.45)
+    assert pressed["at_closed"]["hand_on_object_W"] == [0.1, -0.4, -1.2]
+    assert pressed["at_closed"]["support_on_object_W"] == [-0.1, 0.4, 1.65]
+    carried = summarize(("a", "b"), [0.0], [at([0.0, 0.2, 0.45], [0.0, 0.0, 0.0])], 1.0, weight_N=0.45)
+    assert carried["hand_lift_share_at_closed"] == pytest.approx(1.0)
+    assert summarize(("a", "b"), [0.0], [at([0, 0, 1], [0, 0, 0])], 1.0)["hand_lift_share_at_closed"] is None

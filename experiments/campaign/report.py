@@ -140,6 +140,8 @@ def _grip(rows: Sequence[Mapping[str, Any]], obj: str, planner: str) -> dict[str
     pinned = 0
     thresholds: set = set()
     on_bin = [0, 0]   # closed grasps with a contact record, of them with a finger on the bin > 2 N
+    shares: list[float] = []   # the hand's share of the object's weight at the end of closing
+    planned_fc = [0, 0]        # executed grasps with a planned standard metric, of them in force closure
     shifts: list[tuple[float, bool]] = []   # (approach shift m, delivered)
     for r in rows:
         res = r.get("result")
@@ -155,6 +157,12 @@ def _grip(rows: Sequence[Mapping[str, Any]], obj: str, planner: str) -> dict[str
             on_bin[0] += 1
             on_bin[1] += bool(res["contacts"].get("finger_on_bin_at_closed"))
             thresholds.add(res["contacts"].get("finger_on_bin_N"))
+            if res["contacts"].get("hand_lift_share_at_closed") is not None:
+                shares.append(float(res["contacts"]["hand_lift_share_at_closed"]))
+            standard = (res.get("grasp_metrics") or {}).get("standard")
+            if isinstance(standard, Mapping) and "force_closure" in standard:
+                planned_fc[0] += 1
+                planned_fc[1] += bool(standard["force_closure"])
         if isinstance(res.get("tactile"), Mapping) and res["tactile"].get("pinned"):
             pinned += 1
         if r["outcome"] == "fail_sliding":
@@ -174,6 +182,10 @@ def _grip(rows: Sequence[Mapping[str, Any]], obj: str, planner: str) -> dict[str
             "closed_pinned": pinned,
             "closed_recorded": on_bin[0], "closed_finger_on_bin": on_bin[1],
             "finger_on_bin_N": sorted(t for t in thresholds if t is not None),
+            "closed_lift_shares": len(shares),
+            "closed_lift_share_median": statistics.median(shares) if shares else None,
+            "closed_pressed_down": sum(1 for x in shares if x < 0.0),
+            "executed_with_standard": planned_fc[0], "executed_force_closure": planned_fc[1],
             "shift_trials": len(shifts),
             "shift_median_m": statistics.median(d for d, _ in shifts) if shifts else None,
             "shifted": sum(1 for d, _ in shifts if d > SHIFTED_M),
@@ -360,7 +372,12 @@ _GRIP_LEGEND = (
     "on the object per finger (finger 1 opposes fingers 2 and 3; from the plant's contact results, "
     "the object's contacts only: station/contact_record.py); *finger on bin*: trials in which, at "
     "the end of closing, some flange pressed on something other than the object (bin, floor, tray) "
-    "with more than the record's threshold (given in the cell); *pinned*: trials in which a finger carried more "
+    "with more than the record's threshold (given in the cell); *in force closure*: executed grasps "
+    "whose planned contacts are in force closure by the standard metric (μ of the planner); *hand's share "
+    "of the weight*: the upward component of the hand's net contact force on the object at the end "
+    "of closing over the object's weight, the median, and in how many trials it was below 0 (the "
+    "fingers pressed the object into the floor; below 1 the floor still carries part of it, and the "
+    "lift must hand that part over to the grasp); *pinned*: trials in which a finger carried more "
     "than 1.5 times the force its joint torques can balance (station/pinned.py: the "
     "Jacobian-transpose bound, the object's contacts only) between closing and release; *moved before closing*: how far the "
     "object's origin moved between perception and the start of closing (drift after "
@@ -376,8 +393,9 @@ def _grip_lines(summary: Mapping[str, Any]) -> list[str]:
         return []
     out = ["", "## How the grasps held", "", _GRIP_LEGEND, "",
            "| Cell | lost during | delivered | median slip of delivered | all fingers loaded | "
-           "median finger forces on the object (N) | finger on bin | pinned | moved before closing |",
-           "|---|---|---|---|---|---|---|---|---|"]
+           "median finger forces on the object (N) | finger on bin | in force closure | "
+           "hand's share of the weight | pinned | moved before closing |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
     return out + [_grip_row(key, g) for key, g in grip.items()]
 
 
@@ -398,7 +416,14 @@ def _grip_row(key: str, g: Mapping[str, Any]) -> str:
     if g.get("closed_recorded"):
         above = "/".join(f"{t:g}" for t in g.get("finger_on_bin_N") or [])
         on_bin = f"{g['closed_finger_on_bin']} of {g['closed_recorded']} (> {above} N)"
-    return f"| {key} | {lost} | {g['delivered']} | {med} | {loaded} | {fingers} | {on_bin} | {pinned} | {moved} |"
+    fc = (f"{g['executed_force_closure']} of {g['executed_with_standard']}"
+          if g.get("executed_with_standard") else "–")
+    share = "–"
+    if g.get("closed_lift_shares"):
+        share = (f"median {g['closed_lift_share_median']:.2f}; < 0 in {g['closed_pressed_down']} of "
+                 f"{g['closed_lift_shares']}")
+    return (f"| {key} | {lost} | {g['delivered']} | {med} | {loaded} | {fingers} | {on_bin} | {fc} | {share} "
+            f"| {pinned} | {moved} |")
 
 
 def _error_lines(summary: Mapping[str, Any]) -> list[str]:

@@ -89,7 +89,8 @@ def classify_pick(rig: TrialRig, scenario: Scenario, monitor: HoldMonitor, deliv
         "flanges_in_contact_at_closed": int(np.count_nonzero(N[0] > 0.05)),
         **pinned_summary(monitor.pinned),
     }
-    result.contacts = summarize_contacts(FLANGES, monitor.t, monitor.contacts, monitor.t_lifted)
+    weight = float(np.linalg.norm(rig.plant.gravity_field().gravity_vector())) * float(result.drawn["mass"])
+    result.contacts = summarize_contacts(FLANGES, monitor.t, monitor.contacts, monitor.t_lifted, weight)
     result.outcome = classify(planned=True, diverged=False, slip=slip, p_WO_final=p_final, delivery=delivery,
                               slip_distance=scenario.thresholds.slip_distance,
                               slip_angle_deg=scenario.thresholds.slip_angle_deg)
