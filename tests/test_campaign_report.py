@@ -166,19 +166,23 @@ def test_grip_counts_planned_force_closure_and_the_hands_share_of_the_weight():
     """*in force closure* counts the executed grasps whose planned standard metric is in force
     closure; *hand's share of the weight* is the median of the records' shares and how many
     pressed the object into the floor (share < 0)."""
-    def row(i, share, fc):
+    def row(i, share, fc, capacity=None):
         contacts = {"flanges": ["f"], "at_closed": {"object_N": [1.0], "other_N": [0.0]},
                     "finger_on_bin_N": 2.0, "finger_on_bin_at_closed": False, "hand_lift_share_at_closed": share}
         return {"trial_id": f"duck/nc/{i:04d}", "object_name": "duck", "planner": "nc", "index": i,
                 "outcome": "fail_sliding", "engine_error": None, "grasp_metrics": None,
                 "result": {"time_of_loss": None, "phases": {}, "slip": {"max_distance": 0.1}, "contacts": contacts,
-                           "grasp_metrics": {"standard": {"force_closure": fc}}}}
+                           "grasp_metrics": {"standard": {"force_closure": fc}},
+                           "closing": {"lift_capacity_N": capacity}, "drawn": {"mass": 0.1}}}
 
-    rows = [row(0, -2.7, True), row(1, 0.3, False), row(2, 0.9, False), row(3, None, False)]
+    rows = [row(0, -2.7, True, 9.81 * 0.1 * 1.5), row(1, 0.3, False, 0.0), row(2, 0.9, False),
+            row(3, None, False, 9.81 * 0.1 * 0.5)]
     g = summarize(rows, ["duck"], ["nc"], {})["grip"]["duck/nc"]
     assert g["executed_force_closure"] == 1 and g["executed_with_standard"] == 4
     assert g["closed_lift_shares"] == 3 and g["closed_pressed_down"] == 1
     assert g["closed_lift_share_median"] == pytest.approx(0.3)
+    assert g["executed_with_capacity"] == 3 and g["executed_liftable"] == 1
+    assert g["capacity_over_weight_median"] == pytest.approx(0.5)
     md = table2_markdown(summarize(rows, ["duck"], ["nc"], {}))
-    assert "| in force closure | hand's share of the weight |" in md
-    assert "| 1 of 4 | median 0.30; < 0 in 1 of 3 |" in md
+    assert "| in force closure | planned lift capacity / weight | hand's share of the weight |" in md
+    assert "| 1 of 4 | median 0.50; ≥ 1 in 1 of 3 | median 0.30; < 0 in 1 of 3 |" in md

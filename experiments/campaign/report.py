@@ -142,6 +142,7 @@ def _grip(rows: Sequence[Mapping[str, Any]], obj: str, planner: str) -> dict[str
     on_bin = [0, 0]   # closed grasps with a contact record, of them with a finger on the bin > 2 N
     shares: list[float] = []   # the hand's share of the object's weight at the end of closing
     planned_fc = [0, 0]        # executed grasps with a planned standard metric, of them in force closure
+    liftable: list[float] = []  # executed grasps' planned lift capacity over the object's weight
     shifts: list[tuple[float, bool]] = []   # (approach shift m, delivered)
     for r in rows:
         res = r.get("result")
@@ -163,6 +164,9 @@ def _grip(rows: Sequence[Mapping[str, Any]], obj: str, planner: str) -> dict[str
             if isinstance(standard, Mapping) and "force_closure" in standard:
                 planned_fc[0] += 1
                 planned_fc[1] += bool(standard["force_closure"])
+            ratio = capacity_over_weight(res)
+            if ratio is not None:
+                liftable.append(ratio)
         if isinstance(res.get("tactile"), Mapping) and res["tactile"].get("pinned"):
             pinned += 1
         if r["outcome"] == "fail_sliding":
@@ -186,6 +190,8 @@ def _grip(rows: Sequence[Mapping[str, Any]], obj: str, planner: str) -> dict[str
             "closed_lift_share_median": statistics.median(shares) if shares else None,
             "closed_pressed_down": sum(1 for x in shares if x < 0.0),
             "executed_with_standard": planned_fc[0], "executed_force_closure": planned_fc[1],
+            "executed_with_capacity": len(liftable), "executed_liftable": sum(1 for x in liftable if x >= 1.0),
+            "capacity_over_weight_median": statistics.median(liftable) if liftable else None,
             "shift_trials": len(shifts),
             "shift_median_m": statistics.median(d for d, _ in shifts) if shifts else None,
             "shifted": sum(1 for d, _ in shifts if d > SHIFTED_M),
@@ -373,7 +379,10 @@ _GRIP_LEGEND = (
     "the object's contacts only: station/contact_record.py); *finger on bin*: trials in which, at "
     "the end of closing, some flange pressed on something other than the object (bin, floor, tray) "
     "with more than the record's threshold (given in the cell); *in force closure*: executed grasps "
-    "whose planned contacts are in force closure by the standard metric (μ of the planner); *hand's share "
+    "whose planned contacts are in force closure by the standard metric (μ of the planner); *planned lift "
+    "capacity*: the heaviest object the planned contacts hold against gravity at the perceived pose within "
+    "the squeeze's torque bound and friction (station/closing/lift_capacity.py), over the object's "
+    "weight: the median, and in how many trials it reached 1; *hand's share "
     "of the weight*: the upward component of the hand's net contact force on the object at the end "
     "of closing over the object's weight, the median, and in how many trials it was below 0 (the "
     "fingers pressed the object into the floor; below 1 the floor still carries part of it, and the "
@@ -386,6 +395,18 @@ _GRIP_LEGEND = (
     "delivered versus the rest.")
 
 
+def capacity_over_weight(res: Mapping[str, Any]) -> float | None:
+    """A trial result's planned lift capacity (``closing.lift_capacity_N``) over its drawn
+    object's weight (g = 9.81 m/s^2), or None when either is missing."""
+    closing, drawn = res.get("closing"), res.get("drawn")
+    if not isinstance(closing, Mapping) or not isinstance(drawn, Mapping):
+        return None
+    cap, mass = closing.get("lift_capacity_N"), drawn.get("mass")
+    if cap is None or not mass:
+        return None
+    return float(cap) / (9.81 * float(mass))
+
+
 def _grip_lines(summary: Mapping[str, Any]) -> list[str]:
     """"How the grasps held": one row per cell, when any cell lost or delivered an object."""
     grip = summary.get("grip") or {}
@@ -394,8 +415,8 @@ def _grip_lines(summary: Mapping[str, Any]) -> list[str]:
     out = ["", "## How the grasps held", "", _GRIP_LEGEND, "",
            "| Cell | lost during | delivered | median slip of delivered | all fingers loaded | "
            "median finger forces on the object (N) | finger on bin | in force closure | "
-           "hand's share of the weight | pinned | moved before closing |",
-           "|---|---|---|---|---|---|---|---|---|---|---|"]
+           "planned lift capacity / weight | hand's share of the weight | pinned | moved before closing |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     return out + [_grip_row(key, g) for key, g in grip.items()]
 
 
@@ -418,11 +439,15 @@ def _grip_row(key: str, g: Mapping[str, Any]) -> str:
         on_bin = f"{g['closed_finger_on_bin']} of {g['closed_recorded']} (> {above} N)"
     fc = (f"{g['executed_force_closure']} of {g['executed_with_standard']}"
           if g.get("executed_with_standard") else "–")
+    capacity = "–"
+    if g.get("executed_with_capacity"):
+        capacity = (f"median {g['capacity_over_weight_median']:.2f}; ≥ 1 in {g['executed_liftable']} of "
+                    f"{g['executed_with_capacity']}")
     share = "–"
     if g.get("closed_lift_shares"):
         share = (f"median {g['closed_lift_share_median']:.2f}; < 0 in {g['closed_pressed_down']} of "
                  f"{g['closed_lift_shares']}")
-    return (f"| {key} | {lost} | {g['delivered']} | {med} | {loaded} | {fingers} | {on_bin} | {fc} | {share} "
+    return (f"| {key} | {lost} | {g['delivered']} | {med} | {loaded} | {fingers} | {on_bin} | {fc} | {capacity} | {share} "
             f"| {pinned} | {moved} |")
 
 

@@ -30,12 +30,14 @@ from typing import Callable, Optional, Sequence
 import numpy as np
 
 from ncgrasp.models.hand_names import FINGER_JOINTS, HAND_JOINTS, HELD_MASK
+from ncgrasp.station.closing.lift_capacity import lift_capacity
 from ncgrasp.station.closing.squeeze import Squeeze, balanced_squeeze, hand_kinematics
 from ncgrasp.station.pick_candidates import close_target, preshape
 from ncgrasp.station.scenario import Scenario
 from ncgrasp.station.timeline import HandStep
 
-__all__ = ["ClosingCommand", "closing_command", "approach_preshape", "run_closing", "planned_squeeze"]
+__all__ = ["ClosingCommand", "closing_command", "approach_preshape", "run_closing", "planned_squeeze",
+           "planned_contacts", "planned_lift_capacity", "squeeze_friction"]
 
 #: the hand's layout the squeeze is computed for (joints per finger, finger-major, as ``HAND_JOINTS``)
 _FINGER_JOINTS = tuple(len(joints) for joints in FINGER_JOINTS)
@@ -125,15 +127,40 @@ def planned_squeeze(X_OH: np.ndarray, q_hand: np.ndarray, contacts: Sequence, sc
     friction at most ``min(hand.guarded.squeeze_friction, object.friction.low)`` (the lowest
     object-finger friction the grasp may meet)."""
     g = scenario.hand.guarded
+    planned = planned_contacts(X_OH, q_hand, contacts)
+    return balanced_squeeze(planned, _FINGER_JOINTS, squeeze_friction(scenario), g.squeeze_torque, held=HELD_MASK)
+
+
+def squeeze_friction(scenario: Scenario) -> float:
+    """The friction coefficient the squeeze (and the lift capacity) count on: the lowest the
+    grasp may meet, ``min(hand.guarded.squeeze_friction, object.friction.low)``."""
+    return min(scenario.hand.guarded.squeeze_friction, float(scenario.object.friction.low))
+
+
+def planned_contacts(X_OH: np.ndarray, q_hand: np.ndarray, contacts: Sequence) -> list:
+    """The planned contacts (``ContactRecord``: finger, flange, ``p_OC``, ``n_O`` in O) in the
+    palm frame H with their finger Jacobians at ``q_hand`` (8,) rad: -> [PlannedContact]."""
     X_OH = np.asarray(X_OH, dtype=float)
     R_HO = X_OH[:3, :3].T
     p_HO = -R_HO @ X_OH[:3, 3]
     kin = hand_kinematics(tuple(HAND_JOINTS))
     q = np.asarray(q_hand, dtype=float)
-    planned = [kin.contact(q, int(c.finger), int(c.flange), R_HO @ np.asarray(c.p_OC) + p_HO,
-                           R_HO @ np.asarray(c.n_O)) for c in contacts]
-    mu = min(g.squeeze_friction, float(scenario.object.friction.low))
-    return balanced_squeeze(planned, _FINGER_JOINTS, mu, g.squeeze_torque, held=HELD_MASK)
+    return [kin.contact(q, int(c.finger), int(c.flange), R_HO @ np.asarray(c.p_OC) + p_HO,
+                        R_HO @ np.asarray(c.n_O)) for c in contacts]
+
+
+def planned_lift_capacity(X_OH: np.ndarray, q_hand: np.ndarray, contacts: Sequence, p_Ocm: np.ndarray,
+                          up_O: np.ndarray, scenario: Scenario) -> float:
+    """N: :func:`ncgrasp.station.closing.lift_capacity.lift_capacity` of a planned grasp, with the
+    squeeze's friction and torque bound (``hand.guarded.squeeze_torque``): the heaviest object
+    its planned contacts hold against gravity. ``p_Ocm`` (3,) m is the object's centre of mass
+    and ``up_O`` (3,) the direction opposite to gravity, both in the object frame O."""
+    X_OH = np.asarray(X_OH, dtype=float)
+    R_HO = X_OH[:3, :3].T
+    p_Hcm = R_HO @ (np.asarray(p_Ocm, dtype=float) - X_OH[:3, 3])
+    return lift_capacity(planned_contacts(X_OH, q_hand, contacts), _FINGER_JOINTS, p_Hcm,
+                         R_HO @ np.asarray(up_O, dtype=float), squeeze_friction(scenario),
+                         scenario.hand.guarded.squeeze_torque)
 
 
 def run_closing(closing: ClosingCommand, advance_to: Callable[[float], None], now: Callable[[], float],

@@ -34,7 +34,7 @@ from scipy.optimize import linprog
 from ncgrasp.models.hand_names import FINGER_JOINTS, chain_link_name
 
 __all__ = ["SqueezeStatus", "PlannedContact", "Squeeze", "HandKinematics", "balanced_squeeze",
-           "friction_pyramid"]
+           "friction_pyramid", "wrench_columns", "torque_rows"]
 
 #: length (m) that scales torques in the equilibrium rows (conditioning only)
 _TORQUE_SCALE = 0.05
@@ -170,22 +170,14 @@ def _solve(contacts, k: int, mu: float, tau_max: float, m: int):
     p_bar = np.mean([c.p_HC for c in contacts], axis=0)
     nvar = nc * m + 1                                  # beta (nc*m), s
     A_eq = np.zeros((6, nvar))
-    s_rows, t_rows = [], []
-    for ci, c in enumerate(contacts):
-        cols = slice(ci * m, (ci + 1) * m)
-        A_eq[:3, cols] = G[ci]
-        A_eq[3:, cols] = np.cross((c.p_HC - p_bar) / _TORQUE_SCALE, G[ci].T).T
+    s_rows = []
+    A_eq[:, :nc * m] = wrench_columns(contacts, G, p_bar)
+    for ci in range(nc):
         row = np.zeros(nvar)
-        row[cols] = -1.0
+        row[ci * m:(ci + 1) * m] = -1.0
         row[-1] = 1.0                                  # s - sum_e beta_ce <= 0
         s_rows.append(row)
-    for finger in sorted({c.finger for c in contacts}):   # the finger's joint torques: sum over its contacts
-        T = np.zeros((k, nvar))
-        for ci, c in enumerate(contacts):
-            if c.finger == finger:
-                T[: c.J_HC.shape[1], ci * m:(ci + 1) * m] += c.J_HC.T @ G[ci]
-        t_rows.extend(T)                                   # tau_j <= tau_max
-        t_rows.extend(-T)                                  # -tau_j <= tau_max
+    t_rows = list(torque_rows(contacts, G, k, nvar))
     A_ub = np.array(s_rows + t_rows)
     b_ub = np.concatenate([np.zeros(len(s_rows)), np.full(len(t_rows), tau_max)])
     cost = np.zeros(nvar)
@@ -196,6 +188,31 @@ def _solve(contacts, k: int, mu: float, tau_max: float, m: int):
         return None
     beta = res.x[:-1].reshape(nc, m)
     return np.array([G[ci] @ beta[ci] for ci in range(nc)])
+
+
+def wrench_columns(contacts, G, p_ref) -> np.ndarray:
+    """(6, nc m): the object wrench of each pyramid edge of each contact (force; torque about
+    ``p_ref`` (3,) in H, over :data:`_TORQUE_SCALE`), ``G`` the contacts' (3, m) edge directions."""
+    cols = []
+    for c, g in zip(contacts, G):
+        cols.append(np.vstack([g, np.cross((c.p_HC - p_ref) / _TORQUE_SCALE, g.T).T]))
+    return np.hstack(cols)
+
+
+def torque_rows(contacts, G, k: int, nvar: int) -> np.ndarray:
+    """(2 F k, nvar): rows ``+tau_j`` and ``-tau_j`` of every finger's k joint torques
+    ``J^T f`` as linear functions of the pyramid-edge weights (the first nc m of ``nvar``
+    variables), for the bound ``|tau_j| <= tau_max``. A finger's torque sums its contacts'."""
+    m = G[0].shape[1]
+    rows = []
+    for finger in sorted({c.finger for c in contacts}):
+        T = np.zeros((k, nvar))
+        for ci, c in enumerate(contacts):
+            if c.finger == finger:
+                T[: c.J_HC.shape[1], ci * m:(ci + 1) * m] += c.J_HC.T @ G[ci]
+        rows.extend(T)
+        rows.extend(-T)
+    return np.array(rows)
 
 
 def _equal_normal_forces(contacts, k: int, tau_max: float) -> np.ndarray:

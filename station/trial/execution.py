@@ -15,7 +15,8 @@ from pydrake.math import RigidTransform
 
 from ncgrasp.planning.motion.trajectory import JointTrajectory, concatenate, stationary
 from ncgrasp.models.hand_names import HAND_JOINTS
-from ncgrasp.station.closing.command import ClosingCommand, approach_preshape, closing_command, run_closing
+from ncgrasp.station.closing.command import (ClosingCommand, approach_preshape, closing_command,
+                                             planned_lift_capacity, run_closing)
 from ncgrasp.station.timeline import HandStep, Timeline
 from ncgrasp.station.trial.classify import rotation_angle
 from ncgrasp.station.scenario import Scenario
@@ -29,15 +30,24 @@ from ncgrasp.station.trial.stepping import MONITOR_DT, advance
 POST_RELEASE_TIME = 0.8
 
 
-def plan_closing(rig: TrialRig, scenario: Scenario, plan, drawn: dict, result: TrialResult) -> ClosingCommand:
+def plan_closing(rig: TrialRig, scenario: Scenario, plan, drawn: dict, result: TrialResult,
+                 X_WO: RigidTransform | None = None) -> ClosingCommand:
     """The hand's closing (:func:`ncgrasp.station.closing.command.closing_command`, the
-    lab's too), starting when the approach ends, at the drawn finger torque limit."""
+    lab's too), starting when the approach ends, at the drawn finger torque limit.
+
+    With the perceived object pose ``X_WO``, the guarded closing's record also gets the
+    planned grasp's lift capacity there (``lift_capacity_N``:
+    :func:`ncgrasp.station.closing.command.planned_lift_capacity`, gravity along -z of W)."""
     cand = plan.candidate
     t_close = result.phases["settled"] + plan.to_pregrasp.duration + plan.approach.duration
+    X_OH = cand.X_OH.GetAsMatrix4()
     closing = closing_command(cand.q_hand, t_close, scenario, rig.planner.hand_lower, rig.planner.hand_upper,
-                              drawn["finger_torque_limit"], X_OH=cand.X_OH.GetAsMatrix4(),
-                              contacts=cand.contacts)
+                              drawn["finger_torque_limit"], X_OH=X_OH, contacts=cand.contacts)
     result.closing = closing.to_dict()
+    if result.closing is not None and X_WO is not None:
+        up_O = X_WO.rotation().inverse().multiply(np.array([0.0, 0.0, 1.0]))
+        result.closing["lift_capacity_N"] = planned_lift_capacity(X_OH, cand.q_hand, cand.contacts,
+                                                                  np.asarray(rig.info.com), up_O, scenario)
     return closing
 
 

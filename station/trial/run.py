@@ -110,7 +110,7 @@ def _run(rig: TrialRig, scenario: Scenario, seed: int, result: TrialResult, data
         finish_unplanned(rig, scenario, delivery, w_sim, result)
         return
     _record_grasp(plan, result)
-    closing = plan_closing(rig, scenario, plan, drawn, result)
+    closing = plan_closing(rig, scenario, plan, drawn, result, X_WO)
     phases = set_pick_timeline(rig, scenario, plan, closing, result)
     monitor = execute_pick(rig, scenario, plan, phases, closing, X_WO_true, w_sim, result)
     classify_pick(rig, scenario, monitor, delivery, result)

@@ -1,0 +1,104 @@
+"""ncgrasp.station.closing.lift_capacity: the heaviest object a grasp's contacts carry within a torque budget.
+
+Analytic cases on synthetic contacts: a two-finger pinch across a box (capacity 2 mu N_max,
+N_max = tau_max / lever, because the joint sees only the normal push), contacts on the top
+face only (no upward force at any torque: 0), and the programme's scaling with the budget.
+One case on a planned grasp of the shipped databases checks the trial's frame handling.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ncgrasp.station.closing.lift_capacity import lift_capacity
+from ncgrasp.station.closing.squeeze import PlannedContact
+
+LEVER = 0.08   # m, the finger joint's lever arm on the normal push
+
+
+def _pinch(half_width=0.03, height=0.0):
+    """Two one-joint fingers pushing on the faces x = +-half_width of a box centred at 0:
+    each joint's torque is LEVER x the inward push (J^T f = -+LEVER f_x), friction along y, z
+    costs no torque (the finger's structure takes it)."""
+    right = PlannedContact(0, 0, np.array([half_width, 0.0, height]), np.array([1.0, 0.0, 0.0]),
+                           np.array([[-LEVER], [0.0], [0.0]]))
+    left = PlannedContact(1, 0, np.array([-half_width, 0.0, height]), np.array([-1.0, 0.0, 0.0]),
+                          np.array([[LEVER], [0.0], [0.0]]))
+    return [right, left]
+
+
+@pytest.mark.parametrize("mu", [0.3, 0.5, 1.0])
+@pytest.mark.parametrize("tau_max", [0.1, 0.2, 0.6])
+def test_pinch_carries_twice_mu_times_the_largest_normal_force(mu, tau_max):
+    cap = lift_capacity(_pinch(), (1, 1), np.zeros(3), np.array([0.0, 0.0, 1.0]), mu, tau_max)
+    assert cap == pytest.approx(2.0 * mu * tau_max / LEVER, rel=1e-7)
+
+
+def test_the_direction_of_gravity_is_normalised_and_the_pyramid_bounds_friction_between_edges():
+    """Across the pinch axis, friction must point along up_H exactly (the torque balance makes
+    the two tangential forces equal), so the capacity is 2 mu N_max times the octagon's radius
+    in that direction: 1 along an edge, cos(pi/8) / cos(pi/8 - phi) at phi from the nearest edge.
+    Both contacts' pyramids have edges at multiples of 45 degrees in the (y, z) plane."""
+    full = 2.0 * 0.5 * 0.2 / LEVER
+    along_edge = lift_capacity(_pinch(), (1, 1), np.zeros(3), 5.0 * np.array([0.0, 1.0, 1.0]) / np.sqrt(2.0), 0.5, 0.2)
+    assert along_edge == pytest.approx(full, rel=1e-7)
+    phi = np.arctan2(4.0, 3.0) - np.pi / 4.0          # (0, 3, 4): 8.13 degrees past the 45-degree edge
+    between = lift_capacity(_pinch(), (1, 1), np.zeros(3), np.array([0.0, 3.0, 4.0]), 0.5, 0.2)
+    assert between == pytest.approx(full * np.cos(np.pi / 8.0) / np.cos(np.pi / 8.0 - phi), rel=1e-7)
+
+
+def test_contacts_on_the_top_face_only_carry_nothing():
+    """Both fingers press down on the top face (outward normal +z): friction is horizontal, so
+    no upward force exists at any torque."""
+    J = np.array([[0.0], [0.0], [LEVER]])
+    top = [PlannedContact(0, 0, np.array([0.02, 0.0, 0.03]), np.array([0.0, 0.0, 1.0]), J),
+           PlannedContact(1, 0, np.array([-0.02, 0.0, 0.03]), np.array([0.0, 0.0, 1.0]), J)]
+    assert lift_capacity(top, (1, 1), np.zeros(3), np.array([0.0, 0.0, 1.0]), 0.8, 5.0) == 0.0
+
+
+def test_an_off_centre_weight_needs_the_torque_balance_too():
+    """The same pinch with the centre of mass off the contact line: the weight then makes a
+    torque the two contacts must balance, so the capacity can only fall, and it is still
+    linear in the budget."""
+    centred = lift_capacity(_pinch(), (1, 1), np.zeros(3), np.array([0.0, 0.0, 1.0]), 0.5, 0.2)
+    off = lift_capacity(_pinch(), (1, 1), np.array([0.0, 0.02, 0.0]), np.array([0.0, 0.0, 1.0]), 0.5, 0.2)
+    off2 = lift_capacity(_pinch(), (1, 1), np.array([0.0, 0.02, 0.0]), np.array([0.0, 0.0, 1.0]), 0.5, 0.4)
+    assert off < centred
+    assert off2 == pytest.approx(2.0 * off, rel=1e-6)
+
+
+def test_no_contacts_or_no_budget_is_zero_and_bad_arguments_raise():
+    assert lift_capacity([], (1, 1), np.zeros(3), np.array([0, 0, 1.0]), 0.5, 0.2) == 0.0
+    assert lift_capacity(_pinch(), (1, 1), np.zeros(3), np.array([0, 0, 1.0]), 0.5, 0.0) == 0.0
+    with pytest.raises(ValueError):
+        lift_capacity(_pinch(), (1, 1), np.zeros(3), np.array([0, 0, 1.0]), 0.0, 0.2)
+    with pytest.raises(ValueError):
+        lift_capacity(_pinch(), (1, 1), np.zeros(3), np.zeros(3), 0.5, 0.2)
+
+
+def test_planned_capacity_is_the_hand_frame_programme_of_the_grasp():
+    """planned_lift_capacity on a real planned grasp equals lift_capacity on its contacts in H
+    with the centre of mass and gravity mapped by hand, and turning the object upside down
+    (gravity along +z of O instead of -z) changes it."""
+    pytest.importorskip("pydrake", reason="the hand's Jacobians need Drake")
+    from pathlib import Path
+
+    from ncgrasp import models
+    from ncgrasp.planning.grasp.database import GraspDatabase
+    from ncgrasp.station.closing.command import _FINGER_JOINTS, planned_contacts, planned_lift_capacity
+    from ncgrasp.station.scenario import load_scenario
+
+    scenario = load_scenario(None, ["object_name=duck"])
+    db = GraspDatabase.load(Path(__file__).parent / "golden" / "regression_dbs" / "duck-nc.json")
+    g = next(g for g in db.grasps if g.standard.force_closure)
+    com = np.asarray(models.objects.info("duck").com)
+    X_OH = np.asarray(g.X_OH)
+    R_HO = X_OH[:3, :3].T
+    up_O = np.array([0.0, 0.0, 1.0])
+    expected = lift_capacity(planned_contacts(X_OH, g.q_hand, g.contacts), _FINGER_JOINTS,
+                             R_HO @ (com - X_OH[:3, 3]), R_HO @ up_O,
+                             min(scenario.hand.guarded.squeeze_friction, scenario.object.friction.low),
+                             scenario.hand.guarded.squeeze_torque)
+    got = planned_lift_capacity(X_OH, g.q_hand, g.contacts, com, up_O, scenario)
+    assert got == pytest.approx(expected, rel=1e-12)
+    assert got != pytest.approx(planned_lift_capacity(X_OH, g.q_hand, g.contacts, com, -up_O, scenario), rel=1e-3)
