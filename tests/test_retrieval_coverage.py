@@ -37,3 +37,37 @@ def test_coverage_of_a_prefix_counts_only_its_grasps():
     np.testing.assert_array_equal(cov.n_executable, [1, 2])
     assert cov.blockers == {("blocked_preshape", "palm", "bin::stand"): 1}
     assert cov.n_grasps == 2
+
+
+def test_coverage_counts_liftable_grasps_per_pose_and_in_a_prefix():
+    c = _checks()
+    liftable = np.array([[True, False, False, True], [False, True, False, False]])
+    checks = PoseChecks(c.executable, c.status, c.score, c.cpu_s, c.hand_body, c.workcell_box, liftable)
+    cov = coverage_of("duck", "nc", checks)
+    np.testing.assert_array_equal(cov.n_liftable, [2, 1])    # grasp 3 counts: any score
+    s = cov.summary()
+    assert (s["liftable_min"], s["liftable_median"]) == (1, 1.5)
+    np.testing.assert_array_equal(coverage_of("duck", "nc", checks, n_grasps=1).n_liftable, [1, 0])
+    assert "liftable_min" not in coverage_of("duck", "nc", c).summary()
+
+
+def test_liftable_needs_executable_and_the_nominal_weight(monkeypatch):
+    """_liftable runs the lift capacity on the executable grasps only and compares it with the
+    object's nominal weight at the pose (gravity along -z of W, mapped into O)."""
+    from types import SimpleNamespace
+
+    import ncgrasp.station.retrieval.coverage as coverage
+    seen = []
+
+    def fake_capacity(X_OH, q_hand, contacts, com, up_O, scenario):
+        seen.append((X_OH, up_O))
+        return {0: 10.0, 2: 0.01}[X_OH]
+    monkeypatch.setattr(coverage, "planned_lift_capacity", fake_capacity)
+    monkeypatch.setattr(coverage.objects, "info", lambda name: SimpleNamespace(mass=0.1, com=(0.0, 0.0, 0.0)))
+    db = SimpleNamespace(grasps=[SimpleNamespace(X_OH=k, q_hand=None, contacts=()) for k in range(3)])
+    X_WO = np.eye(4)
+    X_WO[:3, :3] = [[1, 0, 0], [0, 0, -1], [0, 1, 0]]    # O's y axis points up in W: up_O = (0, 1, 0)
+    out = coverage._liftable(db, np.array([True, False, True]), X_WO, SimpleNamespace(object_name="duck"))
+    np.testing.assert_array_equal(out, [True, False, False])
+    assert [k for k, _ in seen] == [0, 2]
+    np.testing.assert_allclose(seen[0][1], [0.0, 1.0, 0.0])

@@ -28,7 +28,8 @@ from ncgrasp.station.scenario import KNOWN_PLANNERS, ScenarioError, load_scenari
 MAX_DROPS = 1000
 
 COLUMNS = ("object", "planner", "grasps", "poses", "in force closure: min", "p10", "median", "poses with none",
-           "all executable: min / p10 / median", "best / database best: median (p10)", "check CPU median (s)")
+           "all executable: min / p10 / median", "executable and liftable: min / p10 / median",
+           "best / database best: median (p10)", "check CPU median (s)")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -90,13 +91,17 @@ def run(args: argparse.Namespace) -> int:
             rows.append([obj, planner, s["grasps"], s["poses"], s["min"], f"{s['p10']:.1f}", f"{s['median']:.1f}",
                          s["poses_with_none"],
                          f"{s['any_score_min']} / {s['any_score_p10']:.1f} / {s['any_score_median']:.1f}",
+                         (f"{s['liftable_min']} / {s['liftable_p10']:.1f} / {s['liftable_median']:.1f}"
+                          if "liftable_min" in s else "–"),
                          f"{s['best_ratio_median']:.2f} ({s['best_ratio_p10']:.2f})",
                          f"{s['check_cpu_median_s']:.3f}"])
     if args.out:
         md = markdown_table(list(COLUMNS), rows, align=["l", "l"] + ["r"] * (len(COLUMNS) - 2))
         md += ("\n\nExecutable grasps per settled pose: those in force closure (ranked first, by "
                "the metric) and all of them (what retrieval tries with "
-               "`selection.non_force_closure: last`).")
+               "`selection.non_force_closure: last`); and the executable ones, whatever their score, "
+               "whose planned contacts can hold the object's nominal weight at the pose within the "
+               "squeeze's torque bound and friction (the lift capacity: station/closing/lift_capacity.py).")
         md += ("\n\nWhat blocks: the most frequent geometric refusals over all poses (the hand body and "
                "workcell box of the refusing stage's deepest overlap)\n\n"
                + markdown_table(["object", "planner", "grasps", "refusals", "status", "hand body", "workcell box"],

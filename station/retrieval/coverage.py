@@ -19,6 +19,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ncgrasp.models import objects
+from ncgrasp.station.closing.command import planned_lift_capacity
 from ncgrasp.station.trial import load_database
 from ncgrasp.station.retrieval.executable import ExecutableCheck, ExecutableConfig
 from ncgrasp.station.retrieval.grasp_arrays import grasp_arrays
@@ -55,6 +57,9 @@ class Coverage:
     best_ratio : (N,) float — best executable score / the database's best (0 when none)
     statuses : dict — status value -> total count over all poses
     check_cpu_s : (N,) float — CPU time of each pose's check of all the database's grasps
+    n_liftable : (N,) int or None — executable grasps per pose whose planned lift capacity
+        there reaches the object's nominal weight (:func:`ncgrasp.station.closing.command.planned_lift_capacity`:
+        the squeeze's torque bound and friction), whatever their score
     n_grasps : int
     n_ranked : int — grasps with a positive score
     blockers : dict — (status value, hand body, workcell box) -> count over all poses of the
@@ -71,6 +76,7 @@ class Coverage:
     n_grasps: int
     n_ranked: int
     blockers: dict = field(default_factory=dict)
+    n_liftable: np.ndarray | None = None
 
     def top_blockers(self, k: int = 5) -> list:
         """The ``k`` most frequent ``(count, status, hand body, workcell box)``, most first."""
@@ -89,6 +95,10 @@ class Coverage:
                 "best_ratio_p10": float(np.percentile(self.best_ratio, 10)),
                 "check_cpu_median_s": float(np.median(self.check_cpu_s)),
                 "check_cpu_max_s": float(self.check_cpu_s.max()),
+                **({} if self.n_liftable is None else {
+                    "liftable_min": int(self.n_liftable.min()),
+                    "liftable_p10": float(np.percentile(self.n_liftable, 10)),
+                    "liftable_median": float(np.median(self.n_liftable))}),
                 "top_blockers": [list(r) for r in self.top_blockers()]}
 
 
@@ -96,7 +106,9 @@ class Coverage:
 class PoseChecks:
     """Every grasp of one database checked on N poses: ``executable`` (N, G) bool,
     ``status`` (N, G) ExecStatus values, ``score`` (G,), ``cpu_s`` (N,) per check,
-    ``hand_body`` and ``workcell_box`` (N, G) str: what a geometric refusal overlapped ("" else)."""
+    ``hand_body`` and ``workcell_box`` (N, G) str: what a geometric refusal overlapped ("" else),
+    ``liftable`` (N, G) bool: executable and its planned lift capacity at the pose reaches the
+    object's nominal weight."""
 
     executable: np.ndarray
     status: np.ndarray
@@ -104,6 +116,7 @@ class PoseChecks:
     cpu_s: np.ndarray
     hand_body: np.ndarray | None = None
     workcell_box: np.ndarray | None = None
+    liftable: np.ndarray | None = None
 
 
 def settled_poses(object_name: str, drops: int, seed0: int = 0, overrides: tuple = ()) -> list[SettledPose]:
@@ -125,13 +138,15 @@ def check_poses(object_name: str, planner: str, poses: list, config: ExecutableC
     scenario = load_scenario(None, [f"object_name={object_name}", f"planner={planner}", *overrides])
     check = ExecutableCheck(config or executable_config(scenario))
     m = check.hand.model
-    ga = grasp_arrays(load_database(scenario), scenario, m.lower, m.upper, m.joint_names)
-    ex, st, cpu, body, box = [], [], [], [], []
+    database = load_database(scenario)
+    ga = grasp_arrays(database, scenario, m.lower, m.upper, m.joint_names)
+    ex, st, cpu, body, box, lift = [], [], [], [], [], []
     for pose in poses:
         t0 = time.process_time()
         rep = check.check(ga.X_OH, ga.q_plan, ga.q_pre, pose.X_WO, pose.reach, ga.grasp_ids)
         cpu.append(time.process_time() - t0)
         ex.append(rep.executable)
+        lift.append(_liftable(database, rep.executable, pose.X_WO, scenario))
         st.append([s.value for s in rep.status])
         verdicts = rep.checks()
         body.append([v.hand_body for v in verdicts])
@@ -139,7 +154,21 @@ def check_poses(object_name: str, planner: str, poses: list, config: ExecutableC
     shape = (len(poses), len(ga))
     return PoseChecks(np.array(ex).reshape(shape), np.array(st, dtype=object).reshape(shape),
                       ga.score, np.array(cpu), np.array(body, dtype=object).reshape(shape),
-                      np.array(box, dtype=object).reshape(shape))
+                      np.array(box, dtype=object).reshape(shape), np.array(lift).reshape(shape))
+
+
+def _liftable(database, executable: np.ndarray, X_WO: np.ndarray, scenario) -> np.ndarray:
+    """(G,) bool: the executable grasps whose planned lift capacity at ``X_WO`` (4, 4) reaches
+    the object's nominal weight (``g`` = 9.81 m/s^2 along -z of W)."""
+    info = objects.info(scenario.object_name)
+    up_O = np.asarray(X_WO, dtype=float)[:3, :3].T @ np.array([0.0, 0.0, 1.0])
+    weight = 9.81 * info.mass
+    com = np.asarray(info.com, dtype=float)
+    out = np.zeros(len(database.grasps), dtype=bool)
+    for k in np.flatnonzero(executable):
+        g = database.grasps[k]
+        out[k] = planned_lift_capacity(g.X_OH, g.q_hand, g.contacts, com, up_O, scenario) >= weight
+    return out
 
 
 def coverage_of(object_name: str, planner: str, checks: PoseChecks, n_grasps: int | None = None) -> Coverage:
@@ -159,8 +188,9 @@ def coverage_of(object_name: str, planner: str, checks: PoseChecks, n_grasps: in
                                  checks.workcell_box[:, :G].ravel()):
             if body:
                 blockers[(st, body, box)] = blockers.get((st, body, box), 0) + 1
+    liftable = None if checks.liftable is None else checks.liftable[:, :G].sum(axis=1)
     return Coverage(object_name, planner, ok.sum(axis=1), ex.sum(axis=1), ratio, statuses, checks.cpu_s, G,
-                    int(valid.sum()), blockers)
+                    int(valid.sum()), blockers, liftable)
 
 
 def coverage(object_name: str, planner: str, poses: list, config: ExecutableConfig | None = None,
