@@ -102,3 +102,12 @@ def test_planned_capacity_is_the_hand_frame_programme_of_the_grasp():
     got = planned_lift_capacity(X_OH, g.q_hand, g.contacts, com, up_O, scenario)
     assert got == pytest.approx(expected, rel=1e-12)
     assert got != pytest.approx(planned_lift_capacity(X_OH, g.q_hand, g.contacts, com, -up_O, scenario), rel=1e-3)
+
+
+def test_no_capacity_is_a_positive_zero():
+    """The solver may return -0.0 for lam; the record then reads 0.0, not -0.0."""
+    J = np.array([[0.0], [0.0], [LEVER]])
+    top = [PlannedContact(0, 0, np.array([0.02, 0.0, 0.03]), np.array([0.0, 0.0, 1.0]), J),
+           PlannedContact(1, 0, np.array([-0.02, 0.0, 0.03]), np.array([0.0, 0.0, 1.0]), J)]
+    cap = lift_capacity(top, (1, 1), np.zeros(3), np.array([0.0, 0.0, 1.0]), 0.8, 5.0)
+    assert cap == 0.0 and np.copysign(1.0, cap) == 1.0

@@ -67,4 +67,5 @@ def lift_capacity(contacts: Sequence[PlannedContact], finger_joints: Sequence[in
         return float("inf")
     if res.status != 0:
         return 0.0
-    return max(float(res.x[-1]), 0.0)
+    lam = float(res.x[-1])
+    return lam if lam > 0.0 else 0.0   # the solver's -0.0 or round-off below 0: none
