@@ -28,7 +28,9 @@ def _summary(success, sliding, fail_sliding, fail_mp, n=10, pinned=1, p_value=0.
         {} if on_bin is None else {"grip": {"duck/nc": {"closed_grasps": 8, "closed_pinned": pinned,
                                                        "closed_recorded": 8, "closed_finger_on_bin": on_bin},
                                            "duck/random": {"closed_grasps": 8, "closed_pinned": 0,
-                                                           "closed_recorded": 8, "closed_finger_on_bin": 0}}})
+                                                           "closed_recorded": 8, "closed_finger_on_bin": 0,
+                                                           "executed_with_standard": 9, "executed_force_closure": 2,
+                                                           "executed_with_capacity": 9, "executed_liftable": 1}}})
 
 
 def test_compare_tables_side_by_side(tmp_path):
@@ -45,8 +47,8 @@ def test_compare_tables_side_by_side(tmp_path):
     md = (out / "table2-compare.md").read_text()
     assert f"1. `{runs[0]}` (unknown; object.friction.low=1.0)" in md
     assert "| duck / nc | 3 / 10 · 4 / 10 · 3 / 10 | 0 / 10 · 7 / 10 · 3 / 10 |" in md
-    assert "| run 1 | 3 / 10 | 5 / 10 | 0.5 | 1 / 8 (12 %) | 1 / 16 | – | 0.75 / – |" in md
-    assert "| run 2 | 0 / 10 | 5 / 10 | 0.01 | 0 / 5 (0 %) | 0 / 16 | 3 / 16 | 0.75 / – |" in md
+    assert "| run 1 | 3 / 10 | 5 / 10 | 0.5 | 1 / 8 (12 %) | 1 / 16 | – | – | – | 0.75 / – |" in md
+    assert "| run 2 | 0 / 10 | 5 / 10 | 0.01 | 0 / 5 (0 %) | 0 / 16 | 3 / 16 | 2 / 9 | 1 / 9 | 0.75 / – |" in md
     assert (out / "table2-compare.md.json").is_file()
     bad = subprocess.run([sys.executable, "-m", "ncgrasp", "compare-tables", str(tmp_path), "--out",
                           str(tmp_path / "x")], capture_output=True, text=True, timeout=120)
@@ -65,4 +67,4 @@ def test_compare_tables_takes_a_one_planner_run(tmp_path):
     res = subprocess.run([sys.executable, "-m", "ncgrasp", "compare-tables", str(d), "--out", str(tmp_path / "o")],
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
-    assert "| run 1 | 5 / 10 | – | 0 / 5 (0 %) | 0 / 8 | – | 0.75 / – |" in (tmp_path / "o" / "table2-compare.md").read_text()
+    assert "| run 1 | 5 / 10 | – | 0 / 5 (0 %) | 0 / 8 | – | – | – | 0.75 / – |" in (tmp_path / "o" / "table2-compare.md").read_text()

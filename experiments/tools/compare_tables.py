@@ -156,6 +156,13 @@ def _pooled(s) -> dict:
     recorded = sum(g.get("closed_recorded", 0) for g in s["grip"].values())
     on_bin = sum(g.get("closed_finger_on_bin", 0) for g in s["grip"].values())
     out["on_bin"] = f"{on_bin} / {recorded}" if recorded else "–"
+    grip = s["grip"].values()
+    executed = sum(g.get("executed_with_standard", 0) for g in grip)
+    in_fc = sum(g.get("executed_force_closure", 0) for g in grip)
+    out["fc"] = f"{in_fc} / {executed}" if executed else "–"
+    with_capacity = sum(g.get("executed_with_capacity", 0) for g in grip)
+    liftable = sum(g.get("executed_liftable", 0) for g in grip)
+    out["liftable"] = f"{liftable} / {with_capacity}" if with_capacity else "–"
     mvo = s.get("metric_vs_outcome", {}).get("all", {})
 
     def auc(key):
@@ -172,12 +179,14 @@ def compare_markdown(runs: list[tuple[str, dict]]) -> str:
     lines += _cell_rows(runs) + [""]
     head = ("| run | " + " | ".join(f"pooled total success: {p}" for p in planners)
             + " | Fisher p (total success, planner vs baseline) | successes that slid | pinned / closed grasps "
-            "| finger on bin at closing / recorded grasps | AUC std ε / NC ε (all executed grasps) |")
-    lines += [head, "|---|" + "---|" * (len(planners) + 5)]
+            "| finger on bin at closing / recorded grasps | executed grasps in force closure "
+            "| planned lift capacity ≥ weight / executed | AUC std ε / NC ε (all executed grasps) |")
+    lines += [head, "|---|" + "---|" * (len(planners) + 7)]
     for i, (_, s) in enumerate(runs):
         p = _pooled(s)
         lines.append(f"| run {i + 1} | " + " | ".join(p.get(pl, "–") for pl in planners)
-                     + f" | {p['p']} | {p['slid']} | {p['pinned']} | {p['on_bin']} | {p['auc']} |")
+                     + f" | {p['p']} | {p['slid']} | {p['pinned']} | {p['on_bin']} | {p['fc']} | {p['liftable']} "
+                     f"| {p['auc']} |")
     return "\n".join(lines) + "\n"
 
 
