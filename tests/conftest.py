@@ -24,24 +24,3 @@ if not _CACHE or not os.path.isdir(_CACHE):
     atexit.register(shutil.rmtree, _CACHE, ignore_errors=True)
 os.environ["NCGRASP_CACHE_DIR"] = _CACHE
 
-
-#: Scheduling hint only (no test reads it): the suite's costliest files, in seconds of one
-#: worker's time, from ``python -m pytest -q -n 2 --dist loadfile --durations=70`` at a562b77
-#: (the sum of each file's listed durations, on a loaded machine). pytest-xdist's
-#: ``--dist loadfile`` hands files to the workers in collection order as they free up, so
-#: starting the longest first (longest-processing-time-first scheduling) keeps one worker
-#: from ending the run alone on a long file. A stale or missing entry only changes the order.
-FILE_COST_S = {
-    "test_regression_trials.py": 488, "test_record_station.py": 483, "test_perception.py": 424,
-    "test_trial.py": 306, "test_guarded_closing.py": 274, "test_hold_test.py": 233,
-    "test_hand_probe.py": 203, "test_results_md.py": 162, "test_retrieval_search.py": 141,
-    "test_fast_evaluator.py": 139, "test_sweep.py": 89, "test_lift_test.py": 87,
-    "test_real_hand_model.py": 72, "test_station_diagnose.py": 59, "test_fingerprint_install.py": 59,
-    "test_campaign_integrity.py": 55, "test_selection.py": 51, "test_hold_bodex.py": 50,
-}
-
-
-def pytest_collection_modifyitems(session, config, items):
-    """Costliest files first (:data:`FILE_COST_S`), the rest in their collection order; the
-    order of the tests within a file is kept (a stable sort on the file's cost)."""
-    items.sort(key=lambda item: -FILE_COST_S.get(item.path.name, 0))
