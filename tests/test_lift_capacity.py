@@ -111,3 +111,42 @@ def test_no_capacity_is_a_positive_zero():
            PlannedContact(1, 0, np.array([-0.02, 0.0, 0.03]), np.array([0.0, 0.0, 1.0]), J)]
     cap = lift_capacity(top, (1, 1), np.zeros(3), np.array([0.0, 0.0, 1.0]), 0.8, 5.0)
     assert cap == 0.0 and np.copysign(1.0, cap) == 1.0
+
+
+def test_standard_gravity_is_the_station_plants():
+    """The weight coverage and the report divide by uses the station plant's own gravity."""
+    from ncgrasp.station.build import plant_config
+    from ncgrasp.station.closing.lift_capacity import STANDARD_GRAVITY
+    from ncgrasp.station.scenario import load_scenario
+    from pydrake.multibody.plant import AddMultibodyPlant
+    from pydrake.systems.framework import DiagramBuilder
+
+    plant, _ = AddMultibodyPlant(plant_config(load_scenario(None, [])), DiagramBuilder())
+    assert np.linalg.norm(plant.gravity_field().gravity_vector()) == pytest.approx(STANDARD_GRAVITY, abs=1e-12)
+
+
+def test_the_closing_command_records_the_same_capacity_and_squeeze():
+    """closing_command(..., lift=(com, up)) computes the planned contacts once for both the
+    squeeze and the capacity: the same values as planned_squeeze and planned_lift_capacity; the
+    PD closing and a guarded closing without ``lift`` record no capacity."""
+    pytest.importorskip("pydrake", reason="the hand's Jacobians need Drake")
+    from pathlib import Path
+
+    from ncgrasp import models
+    from ncgrasp.planning.grasp.database import GraspDatabase
+    from ncgrasp.station.closing.command import closing_command, planned_lift_capacity, planned_squeeze
+    from ncgrasp.station.scenario import load_scenario
+
+    scenario = load_scenario(None, ["object_name=duck", "hand.closing=guarded"])
+    db = GraspDatabase.load(Path(__file__).parent / "golden" / "regression_dbs" / "duck-nc.json")
+    g = next(g for g in db.grasps if g.standard.force_closure)
+    com, up_O, X_OH = np.asarray(models.objects.info("duck").com), np.array([0.0, 0.3, 0.9]), np.asarray(g.X_OH)
+    lo, hi = np.full(len(g.q_hand), -np.pi), np.full(len(g.q_hand), np.pi)
+    cmd = closing_command(g.q_hand, 1.0, scenario, lo, hi, 0.25, X_OH=X_OH, contacts=g.contacts, lift=(com, up_O))
+    assert cmd.lift_capacity_N == planned_lift_capacity(X_OH, g.q_hand, g.contacts, com, up_O, scenario)
+    np.testing.assert_array_equal(cmd.squeeze.tau, planned_squeeze(X_OH, g.q_hand, g.contacts, scenario).tau)
+    assert cmd.to_dict()["lift_capacity_N"] == cmd.lift_capacity_N
+    bare = closing_command(g.q_hand, 1.0, scenario, lo, hi, 0.25, X_OH=X_OH, contacts=g.contacts)
+    assert bare.lift_capacity_N is None and "lift_capacity_N" not in bare.to_dict()
+    pd = closing_command(g.q_hand, 1.0, load_scenario(None, ["object_name=duck", "hand.closing=pd"]), lo, hi, 0.25)
+    assert pd.lift_capacity_N is None and pd.to_dict() is None

@@ -27,6 +27,7 @@ from typing import Any, Mapping, Sequence
 from ncgrasp.experiments.campaign.paper import PAPER_TABLE2
 from ncgrasp.experiments.campaign.rows import OUTCOMES
 from ncgrasp.experiments.campaign.stats import fisher_2x2, wilson
+from ncgrasp.station.closing.lift_capacity import STANDARD_GRAVITY
 
 #: Table II's row labels.
 ROW_LABELS: dict[str, str] = {
@@ -397,14 +398,14 @@ _GRIP_LEGEND = (
 
 def capacity_over_weight(res: Mapping[str, Any]) -> float | None:
     """A trial result's planned lift capacity (``closing.lift_capacity_N``) over its drawn
-    object's weight (g = 9.81 m/s^2), or None when either is missing."""
+    object's weight (:data:`STANDARD_GRAVITY`), or None when either is missing."""
     closing, drawn = res.get("closing"), res.get("drawn")
     if not isinstance(closing, Mapping) or not isinstance(drawn, Mapping):
         return None
     cap, mass = closing.get("lift_capacity_N"), drawn.get("mass")
     if cap is None or not mass:
         return None
-    return float(cap) / (9.81 * float(mass))
+    return float(cap) / (STANDARD_GRAVITY * float(mass))
 
 
 def _grip_lines(summary: Mapping[str, Any]) -> list[str]:

@@ -64,6 +64,9 @@ class ClosingCommand:
         The sensor-guarded closing (else the PD closing).
     squeeze : Squeeze or None
         The guarded closing's balanced squeeze (None for the PD closing).
+    lift_capacity_N : float or None
+        N, the guarded closing's planned lift capacity (:func:`planned_lift_capacity`) when
+        :func:`closing_command` was given the object's centre of mass and up direction.
     """
 
     steps: tuple
@@ -72,6 +75,7 @@ class ClosingCommand:
     torque_limit: float
     guarded: bool = False
     squeeze: Optional[Squeeze] = None
+    lift_capacity_N: Optional[float] = None
 
     @property
     def t_end(self) -> float:
@@ -84,12 +88,16 @@ class ClosingCommand:
 
     def to_dict(self) -> Optional[dict]:
         """The guarded closing's squeeze (status, torques N m, smallest planned normal
-        force N, the friction coefficient it counts on); None for the PD closing."""
+        force N, the friction coefficient it counts on, and the planned lift capacity N when
+        computed); None for the PD closing."""
         if self.squeeze is None:
             return None
         s = self.squeeze
-        return {"status": s.status.value, "tau": s.tau.tolist(), "min_normal": float(s.min_normal),
-                "friction_used": None if not np.isfinite(s.friction_used) else float(s.friction_used)}
+        out = {"status": s.status.value, "tau": s.tau.tolist(), "min_normal": float(s.min_normal),
+               "friction_used": None if not np.isfinite(s.friction_used) else float(s.friction_used)}
+        if self.lift_capacity_N is not None:
+            out["lift_capacity_N"] = float(self.lift_capacity_N)
+        return out
 
 
 def approach_preshape(q_hand: np.ndarray, scenario: Scenario, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
@@ -99,13 +107,16 @@ def approach_preshape(q_hand: np.ndarray, scenario: Scenario, lower: np.ndarray,
 
 def closing_command(q_hand: np.ndarray, t_close: float, scenario: Scenario, lower: np.ndarray,
                     upper: np.ndarray, torque_limit: float, X_OH: Optional[np.ndarray] = None,
-                    contacts: Sequence = ()) -> ClosingCommand:
+                    contacts: Sequence = (), lift: Optional[tuple] = None) -> ClosingCommand:
     """The closing of a grasp whose planned joint angles are ``q_hand`` (8,) rad (``HAND_JOINTS``), starting
     at ``t_close`` (s), within joint limits ``lower``/``upper`` (8,) rad, at ``torque_limit`` N m.
 
     The guarded closing also needs the grasp's palm pose in the object ``X_OH`` (4, 4) and
     its planned contacts (``finger``, ``flange`` 0-based, ``p_OC``, ``n_O`` in O:
-    ``ncgrasp.planning.grasp.database.ContactRecord``) for its squeeze.
+    ``ncgrasp.planning.grasp.database.ContactRecord``) for its squeeze. With ``lift =
+    (p_Ocm, up_O)`` (the object's centre of mass and the direction opposite to gravity, (3,)
+    each in O) it also gets the planned lift capacity (``lift_capacity_N``), from the same
+    planned contacts.
     """
     hs = scenario.hand
     q_hand = np.asarray(q_hand, dtype=float)
@@ -115,10 +126,12 @@ def closing_command(q_hand: np.ndarray, t_close: float, scenario: Scenario, lowe
                               torque_limit=float(torque_limit))
     if X_OH is None:
         raise ValueError("the guarded closing needs the grasp's X_OH and planned contacts")
-    squeeze = planned_squeeze(X_OH, q_hand, contacts, scenario)
+    planned = planned_contacts(X_OH, q_hand, contacts)
+    squeeze = _squeeze_of(planned, scenario)
+    capacity = None if lift is None else _lift_capacity_of(planned, X_OH, *lift, scenario)
     return ClosingCommand(steps=(HandStep(t_close, q_hand.copy(), squeeze=squeeze.tau),), t_start=t_close,
                           duration=hs.guarded.timeout, torque_limit=float(torque_limit), guarded=True,
-                          squeeze=squeeze)
+                          squeeze=squeeze, lift_capacity_N=capacity)
 
 
 def planned_squeeze(X_OH: np.ndarray, q_hand: np.ndarray, contacts: Sequence, scenario: Scenario) -> Squeeze:
@@ -126,9 +139,13 @@ def planned_squeeze(X_OH: np.ndarray, q_hand: np.ndarray, contacts: Sequence, sc
     finger Jacobians at ``q_hand``, joint torques within ``hand.guarded.squeeze_torque``,
     friction at most ``min(hand.guarded.squeeze_friction, object.friction.low)`` (the lowest
     object-finger friction the grasp may meet)."""
-    g = scenario.hand.guarded
-    planned = planned_contacts(X_OH, q_hand, contacts)
-    return balanced_squeeze(planned, _FINGER_JOINTS, squeeze_friction(scenario), g.squeeze_torque, held=HELD_MASK)
+    return _squeeze_of(planned_contacts(X_OH, q_hand, contacts), scenario)
+
+
+def _squeeze_of(planned: list, scenario: Scenario) -> Squeeze:
+    """The balanced squeeze of planned contacts in H (:func:`planned_squeeze`)."""
+    return balanced_squeeze(planned, _FINGER_JOINTS, squeeze_friction(scenario),
+                            scenario.hand.guarded.squeeze_torque, held=HELD_MASK)
 
 
 def squeeze_friction(scenario: Scenario) -> float:
@@ -140,9 +157,7 @@ def squeeze_friction(scenario: Scenario) -> float:
 def planned_contacts(X_OH: np.ndarray, q_hand: np.ndarray, contacts: Sequence) -> list:
     """The planned contacts (``ContactRecord``: finger, flange, ``p_OC``, ``n_O`` in O) in the
     palm frame H with their finger Jacobians at ``q_hand`` (8,) rad: -> [PlannedContact]."""
-    X_OH = np.asarray(X_OH, dtype=float)
-    R_HO = X_OH[:3, :3].T
-    p_HO = -R_HO @ X_OH[:3, 3]
+    R_HO, p_HO = _object_in_palm(X_OH)
     kin = hand_kinematics(tuple(HAND_JOINTS))
     q = np.asarray(q_hand, dtype=float)
     return [kin.contact(q, int(c.finger), int(c.flange), R_HO @ np.asarray(c.p_OC) + p_HO,
@@ -155,12 +170,25 @@ def planned_lift_capacity(X_OH: np.ndarray, q_hand: np.ndarray, contacts: Sequen
     squeeze's friction and torque bound (``hand.guarded.squeeze_torque``): the heaviest object
     its planned contacts hold against gravity. ``p_Ocm`` (3,) m is the object's centre of mass
     and ``up_O`` (3,) the direction opposite to gravity, both in the object frame O."""
+    return _lift_capacity_of(planned_contacts(X_OH, q_hand, contacts), X_OH, p_Ocm, up_O, scenario)
+
+
+def _lift_capacity_of(planned: list, X_OH: np.ndarray, p_Ocm: np.ndarray, up_O: np.ndarray,
+                      scenario: Scenario) -> float:
+    """N: :func:`planned_lift_capacity` of planned contacts already in H."""
     X_OH = np.asarray(X_OH, dtype=float)
-    R_HO = X_OH[:3, :3].T
+    R_HO = _object_in_palm(X_OH)[0]
     p_Hcm = R_HO @ (np.asarray(p_Ocm, dtype=float) - X_OH[:3, 3])
-    return lift_capacity(planned_contacts(X_OH, q_hand, contacts), _FINGER_JOINTS, p_Hcm,
+    return lift_capacity(planned, _FINGER_JOINTS, p_Hcm,
                          R_HO @ np.asarray(up_O, dtype=float), squeeze_friction(scenario),
                          scenario.hand.guarded.squeeze_torque)
+
+
+def _object_in_palm(X_OH: np.ndarray) -> tuple:
+    """``(R_HO (3, 3), p_HO (3,) m)``: the object frame O in the palm frame H, from X_OH (4, 4)."""
+    X_OH = np.asarray(X_OH, dtype=float)
+    R_HO = X_OH[:3, :3].T
+    return R_HO, -R_HO @ X_OH[:3, 3]
 
 
 def run_closing(closing: ClosingCommand, advance_to: Callable[[float], None], now: Callable[[], float],

@@ -28,7 +28,11 @@ from scipy.optimize import linprog
 
 from ncgrasp.station.closing.squeeze import PlannedContact, friction_pyramid, torque_rows, wrench_columns
 
-__all__ = ["lift_capacity"]
+__all__ = ["STANDARD_GRAVITY", "lift_capacity"]
+
+#: m/s^2, the magnitude of the station plant's gravity (Drake's default field, -z of W): the
+#: weight an offline count (coverage) or a report divides a lift capacity by
+STANDARD_GRAVITY = 9.81
 
 
 def lift_capacity(contacts: Sequence[PlannedContact], finger_joints: Sequence[int], p_Hcm: np.ndarray,

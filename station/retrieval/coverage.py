@@ -21,6 +21,7 @@ import numpy as np
 
 from ncgrasp.models import objects
 from ncgrasp.station.closing.command import planned_lift_capacity
+from ncgrasp.station.closing.lift_capacity import STANDARD_GRAVITY
 from ncgrasp.station.trial import load_database
 from ncgrasp.station.retrieval.executable import ExecutableCheck, ExecutableConfig
 from ncgrasp.station.retrieval.grasp_arrays import grasp_arrays
@@ -159,10 +160,10 @@ def check_poses(object_name: str, planner: str, poses: list, config: ExecutableC
 
 def _liftable(database, executable: np.ndarray, X_WO: np.ndarray, scenario) -> np.ndarray:
     """(G,) bool: the executable grasps whose planned lift capacity at ``X_WO`` (4, 4) reaches
-    the object's nominal weight (``g`` = 9.81 m/s^2 along -z of W)."""
+    the object's nominal weight (:data:`STANDARD_GRAVITY` along -z of W)."""
     info = objects.info(scenario.object_name)
     up_O = np.asarray(X_WO, dtype=float)[:3, :3].T @ np.array([0.0, 0.0, 1.0])
-    weight = 9.81 * info.mass
+    weight = STANDARD_GRAVITY * info.mass
     com = np.asarray(info.com, dtype=float)
     out = np.zeros(len(database.grasps), dtype=bool)
     for k in np.flatnonzero(executable):

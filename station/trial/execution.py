@@ -16,7 +16,7 @@ from pydrake.math import RigidTransform
 from ncgrasp.planning.motion.trajectory import JointTrajectory, concatenate, stationary
 from ncgrasp.models.hand_names import HAND_JOINTS
 from ncgrasp.station.closing.command import (ClosingCommand, approach_preshape, closing_command,
-                                             planned_lift_capacity, run_closing)
+                                             run_closing)
 from ncgrasp.station.timeline import HandStep, Timeline
 from ncgrasp.station.trial.classify import rotation_angle
 from ncgrasp.station.scenario import Scenario
@@ -40,14 +40,13 @@ def plan_closing(rig: TrialRig, scenario: Scenario, plan, drawn: dict, result: T
     :func:`ncgrasp.station.closing.command.planned_lift_capacity`, gravity along -z of W)."""
     cand = plan.candidate
     t_close = result.phases["settled"] + plan.to_pregrasp.duration + plan.approach.duration
-    X_OH = cand.X_OH.GetAsMatrix4()
+    lift = None
+    if X_WO is not None:
+        lift = (np.asarray(rig.info.com), X_WO.rotation().inverse().multiply(np.array([0.0, 0.0, 1.0])))
     closing = closing_command(cand.q_hand, t_close, scenario, rig.planner.hand_lower, rig.planner.hand_upper,
-                              drawn["finger_torque_limit"], X_OH=X_OH, contacts=cand.contacts)
+                              drawn["finger_torque_limit"], X_OH=cand.X_OH.GetAsMatrix4(), contacts=cand.contacts,
+                              lift=lift)
     result.closing = closing.to_dict()
-    if result.closing is not None and X_WO is not None:
-        up_O = X_WO.rotation().inverse().multiply(np.array([0.0, 0.0, 1.0]))
-        result.closing["lift_capacity_N"] = planned_lift_capacity(X_OH, cand.q_hand, cand.contacts,
-                                                                  np.asarray(rig.info.com), up_O, scenario)
     return closing
 
 
