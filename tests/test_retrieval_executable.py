@@ -152,3 +152,53 @@ def test_agreement_with_the_full_checks():
         assert result[name].get(("clear", "refused"), 0) == 0, name
         assert result[name].get(("clear", "clear"), 0) >= 10, f"too few clear samples to test {name}"
         assert result[name].get(("refused", "refused"), 0) >= 10, f"too few refused samples to test {name}"
+
+
+def test_the_compiled_check_equals_the_numpy_reference(check):
+    """The default check (box-frame poses, compiled loops) and the numpy reference in W give
+    the same statuses, bodies and stage sample counts, and gaps and points equal to 1e-12 m,
+    on every stage of perturbed duck and bottle grasps (all stages evaluated)."""
+    reference = ExecutableCheck(check.config, boxes=check.boxes, hand=check.hand, reference=True)
+    rng = np.random.default_rng(11)
+    samples = [s for name in ("duck", "bottle")
+               for s in perturbed_samples(name, 2, 40, check, rng, grasp_db=PINNED_DBS / f"{name}-nc.json")]
+    refused = 0
+    for s in samples:
+        a = reference.check(s.X_OH, s.q_plan, s.q_pre, s.X_WO, all_stages=True)
+        b = check.check(s.X_OH, s.q_plan, s.q_pre, s.X_WO, all_stages=True)
+        assert a.status == b.status
+        for stage, ra in a.stages.items():
+            rb = b.stages[stage]
+            assert ra.samples == rb.samples and ra.limit == rb.limit
+            np.testing.assert_array_equal(ra.body, rb.body)
+            np.testing.assert_allclose(rb.gap, ra.gap, rtol=0.0, atol=1e-12)
+            np.testing.assert_allclose(rb.point_W, ra.point_W, rtol=0.0, atol=1e-12)
+            refused += int(ra.refused.sum())
+    assert refused >= 10, "too few refusals to compare the attaining points"
+
+
+def test_the_compiled_loops_equal_the_box_distance_on_random_points(check):
+    """cell_bounds and closest_samples against WorkcellBoxes.box_distance (itself checked
+    analytically in tests/test_workcell_boxes.py) on random cells and poses about a box."""
+    from ncgrasp.planning.grasp.hand import PointCells
+    from ncgrasp.station.retrieval.box_kernels import cell_bounds, closest_samples
+    from ncgrasp.station.retrieval.workcell_boxes import WorkcellBoxes
+
+    rng = np.random.default_rng(3)
+    box = WorkcellBoxes(("b",), np.eye(3)[None], np.zeros((1, 3)), np.array([[0.05, 0.03, 0.01]]))
+    cells = PointCells.build(rng.normal(scale=0.03, size=(300, 3)), cell_size=0.012)
+    X = np.tile(np.eye(4), (50, 1, 1))
+    X[:, :3, :3] = np.linalg.qr(rng.normal(size=(50, 3, 3)))[0]
+    X[:, :3, 3] = rng.normal(scale=0.04, size=(50, 3))
+    k_up, upper, lower = cell_bounds(cells.centers, cells.radii, X, box.half[0])
+    d = box.box_distance(0, np.einsum("nij,cj->nci", X[:, :3, :3], cells.centers) + X[:, None, :3, 3])
+    np.testing.assert_array_equal(k_up, (d + cells.radii).argmin(axis=1))
+    np.testing.assert_allclose(upper, (d + cells.radii).min(axis=1), atol=1e-15)
+    np.testing.assert_allclose(lower, (d - cells.radii).min(axis=1), atol=1e-15)
+    for threshold in (-0.01, 0.0, 0.02):
+        gap, point = closest_samples(cells.points, cells.members, cells.centers, cells.radii, X, box.half[0],
+                                     threshold)
+        ref_gap, ref_point = cells.closest_sample(lambda P: box.box_distance(0, P), X, threshold=threshold)
+        np.testing.assert_allclose(gap, ref_gap, atol=1e-15)
+        np.testing.assert_allclose(point, ref_point, atol=1e-15)
+        assert np.isnan(point).any(axis=1).sum() == np.isnan(ref_point).any(axis=1).sum()

@@ -47,6 +47,7 @@ from pydrake.math import RigidTransform
 
 from ncgrasp.models.hand_names import chain_link_name
 from ncgrasp.planning.checks import check_nonneg, check_positive
+from ncgrasp.station.retrieval.box_kernels import cell_bounds, closest_samples
 from ncgrasp.station.retrieval.hand_points import HandPoints, load_hand_points
 from ncgrasp.station.retrieval.reach import ReachSphere
 from ncgrasp.station.retrieval.workcell_boxes import WorkcellBoxes, load_workcell_boxes
@@ -235,11 +236,17 @@ class ExecutableCheck:
         Default the station's workcell (:func:`load_workcell_boxes`).
     hand : HandPoints, optional
         Default the station's hand at ``config.point_spacing``.
+    reference : bool
+        Evaluate every sample's distance in W with numpy (the original path, kept for the
+        side-by-side benchmark and its test) instead of by the compiled loops of
+        :mod:`.box_kernels` with the poses in each box's own frame: the same decisions, the
+        gaps and points equal up to rounding.
     """
 
     def __init__(self, config: ExecutableConfig = ExecutableConfig(), boxes: WorkcellBoxes | None = None,
-                 hand: HandPoints | None = None):
+                 hand: HandPoints | None = None, reference: bool = False):
         self.config = config
+        self.reference = bool(reference)
         self.boxes = boxes if boxes is not None else load_workcell_boxes()
         self.hand = hand if hand is not None else load_hand_points(config.point_spacing)
         model = self.hand.model
@@ -326,7 +333,8 @@ class ExecutableCheck:
         """The hand at palm poses X_WH (n, 4, 4), joint angles q (n, n_q)."""
         acc = _Deepest(len(X_WH))
         if with_palm:
-            acc.add(0, *self._body_gap(self.hand.palm_cells, self.hand.palm_sphere, X_WH, boxes, self.static_limit))
+            acc.add(0, *self._body_gap(self.hand.palm_cells, self.hand.palm_sphere, X_WH, boxes, self.static_limit,
+                                          self.reference))
         self._add_flanges(acc, np.arange(len(X_WH)), X_WH, q, boxes, self.static_limit)
         return acc.result(self.static_limit, 1)
 
@@ -363,8 +371,8 @@ class ExecutableCheck:
             rep = np.repeat(alive, len(back))
             X = X_WH[rep].copy()
             X[:, :3, 3] -= np.tile(back, len(alive))[:, None] * X[:, :3, 2]
-            acc.add(0, *self._body_gap(self.hand.palm_cells, self.hand.palm_sphere, X, boxes, self.motion_limit),
-                    idx=rep)
+            acc.add(0, *self._body_gap(self.hand.palm_cells, self.hand.palm_sphere, X, boxes, self.motion_limit,
+                                       self.reference), idx=rep)
             self._add_flanges(acc, rep, X, q_pre[rep], boxes, self.motion_limit)
             alive = alive[acc.gap[alive] >= -self.motion_limit]
         return acc.result(self.motion_limit, n)
@@ -377,15 +385,16 @@ class ExecutableCheck:
         for i, f in enumerate(self.hand.model.fingers):
             for j in range(f.n_joints):
                 acc.add(body, *self._body_gap(self.hand.flange_cells(i, j), self.hand.flange_spheres[i, j],
-                                              X_WB[:, i, j], boxes, limit), idx=idx)
+                                              X_WB[:, i, j], boxes, limit, self.reference), idx=idx)
                 body += 1
 
     @staticmethod
-    def _body_gap(cells, sphere, X_WB, boxes, limit) -> tuple:
+    def _body_gap(cells, sphere, X_WB, boxes, limit, reference: bool = False) -> tuple:
         """Smallest sample signed distance of one body at poses X_WB (N, 4, 4) to the boxes,
         decided against ``-limit``: a bounding-sphere test per box first, then the point
-        cells of the poses that may overlap that box (:func:`_cells_gap`).
-        -> (gap (N,), attaining point (N, 3), NaN where not refused)."""
+        cells of the poses that may overlap that box (:func:`_cells_gap`), with the poses
+        in that box's frame (``reference``: in W).
+        -> (gap (N,), attaining point (N, 3) in W, NaN where not refused)."""
         N = len(X_WB)
         gap = np.full(N, np.inf)
         point = np.full((N, 3), np.nan)
@@ -395,10 +404,15 @@ class ExecutableCheck:
         gap = np.where(is_near, np.inf, lower).min(axis=1, initial=np.inf)
         for k in np.flatnonzero(is_near.any(axis=0)):
             near = np.flatnonzero(is_near[:, k])
-            if len(near):
+            if not len(near):
+                continue
+            if reference:
                 g, p = _cells_gap(cells, X_WB[near], lambda P, k=k: boxes.box_distance(k, P), limit)
-                better = g < gap[near]
-                gap[near[better]], point[near[better]] = g[better], p[better]
+            else:
+                g, p_B = _cells_gap_in_box(cells, boxes.poses_in_box(k, X_WB[near]), boxes.half[k], limit)
+                p = boxes.points_to_world(k, p_B)
+            better = g < gap[near]
+            gap[near[better]], point[near[better]] = g[better], p[better]
         return gap, point
 
 
@@ -437,6 +451,21 @@ def _cells_gap_block(cells, X: np.ndarray, sdf, limit: float) -> tuple:
     for start in range(0, len(unsure), chunk):
         idx = unsure[start:start + chunk]
         gap[idx], point[idx] = cells.closest_sample(sdf, X[idx], threshold=-limit)
+    return gap, point
+
+
+def _cells_gap_in_box(cells, X_B: np.ndarray, half: np.ndarray, limit: float) -> tuple:
+    """:func:`_cells_gap` against one box, with the body's poses X_B (n, 4, 4) in the box's
+    frame B (half sizes ``half`` (3,) m), by the compiled loops of :mod:`.box_kernels`.
+    -> (gap (n,), point (n, 3) in B)."""
+    X_B = np.ascontiguousarray(X_B, dtype=float)
+    k_up, upper, lower = cell_bounds(cells.centers, cells.radii, X_B, half)
+    gap = np.where(upper < -limit, upper, lower)
+    point = np.einsum("nij,nj->ni", X_B[:, :3, :3], cells.centers[k_up]) + X_B[:, :3, 3]
+    unsure = np.flatnonzero((upper >= -limit) & (lower <= -limit))
+    if len(unsure):
+        gap[unsure], point[unsure] = closest_samples(cells.points, cells.members, cells.centers, cells.radii,
+                                                     X_B[unsure], half, -limit)
     return gap, point
 
 

@@ -75,6 +75,19 @@ class WorkcellBoxes:
         out += inside
         return out[()]
 
+    def poses_in_box(self, k: int, X_W: np.ndarray) -> np.ndarray:
+        """Poses X_W (N, 4, 4) in W, expressed in box ``k``'s frame B: -> X_B (N, 4, 4)."""
+        R_BW = self.R_WB[k].T
+        X_B = np.empty_like(np.asarray(X_W, dtype=float))
+        X_B[:, :3, :3] = R_BW @ X_W[:, :3, :3]
+        X_B[:, :3, 3] = (X_W[:, :3, 3] - self.p_WB[k]) @ self.R_WB[k]
+        X_B[:, 3, :] = (0.0, 0.0, 0.0, 1.0)
+        return X_B
+
+    def points_to_world(self, k: int, p_B: np.ndarray) -> np.ndarray:
+        """Points p_B (..., 3) in box ``k``'s frame B -> p_W (..., 3) in W (NaN stays NaN)."""
+        return np.asarray(p_B, dtype=float) @ self.R_WB[k].T + self.p_WB[k]
+
     def distances(self, p_W: np.ndarray) -> np.ndarray:
         """Signed distance of points to every box: p_W (..., 3) -> (..., K), m."""
         p_W = np.asarray(p_W, dtype=float)
