@@ -47,7 +47,6 @@ from pydrake.math import RigidTransform
 
 from ncgrasp.models.hand_names import chain_link_name
 from ncgrasp.planning.checks import check_nonneg, check_positive
-from ncgrasp.station.retrieval.box_kernels import cell_bounds, closest_samples
 from ncgrasp.station.retrieval.hand_points import HandPoints, load_hand_points
 from ncgrasp.station.retrieval.reach import ReachSphere
 from ncgrasp.station.retrieval.workcell_boxes import WorkcellBoxes, load_workcell_boxes
@@ -458,6 +457,9 @@ def _cells_gap_in_box(cells, X_B: np.ndarray, half: np.ndarray, limit: float) ->
     """:func:`_cells_gap` against one box, with the body's poses X_B (n, 4, 4) in the box's
     frame B (half sizes ``half`` (3,) m), by the compiled loops of :mod:`.box_kernels`.
     -> (gap (n,), point (n, 3) in B)."""
+    # imported here: numba's import and the compiled code's load (~1-3 s) are paid only by a
+    # process that runs a check, not by every one that imports the retrieval package
+    from ncgrasp.station.retrieval.box_kernels import cell_bounds, closest_samples
     X_B = np.ascontiguousarray(X_B, dtype=float)
     k_up, upper, lower = cell_bounds(cells.centers, cells.radii, X_B, half)
     gap = np.where(upper < -limit, upper, lower)
