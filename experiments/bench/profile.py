@@ -11,7 +11,10 @@ which inflates every Python call) on the station's parts:
   the settle damper), ``push`` (the hold lab's load): each Python system's own
   time, without what it reads from another part;
 - ``planning (IK, trajectories)``, ``perception (render, cloud, ICP)``,
-  ``squeeze LP`` (the closing's grasp-force optimisation);
+  ``squeeze LP`` (the closing's grasp-force optimisation); within planning, the
+  ``retrieval check`` (every grasp's executability) and the ``IK solves`` (each
+  SNOPT solve with its verification, and the distance queries that decide whether a
+  solve is repaired with the distance constraint) are their own parts;
 - ``other python``: the rest of the trial (draws, resets, monitors, checks).
 
 ``--cprofile N`` also prints cProfile's N functions of largest own time (a second run).
@@ -46,6 +49,8 @@ PARTS = (
     ("command source", "ncgrasp.station.timeline", "SettleDamper", ("_calc",)),
     ("push", "ncgrasp.station.hold.push", "ObjectPush", ("_calc",)),
     ("planning (IK, trajectories)", "ncgrasp.station.trial.run", None, ("_plan_pick",)),
+    ("retrieval check", "ncgrasp.station.retrieval.executable", "ExecutableCheck", ("check",)),
+    ("IK solves", "ncgrasp.planning.motion.ik", "ArmIk", ("_solve_once", "min_distance")),
     ("perception (render, cloud, ICP)", "ncgrasp.station.trial.run", None, ("_perceive",)),
     ("squeeze LP", "ncgrasp.station.closing.command", None, ("planned_squeeze",)),
 )
