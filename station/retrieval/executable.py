@@ -332,8 +332,7 @@ class ExecutableCheck:
         """The hand at palm poses X_WH (n, 4, 4), joint angles q (n, n_q)."""
         acc = _Deepest(len(X_WH))
         if with_palm:
-            acc.add(0, *self._body_gap(self.hand.palm_cells, self.hand.palm_sphere, X_WH, boxes, self.static_limit,
-                                          self.reference))
+            acc.add(0, *self._body_gap(self.hand.palm_cells, self.hand.palm_sphere, X_WH, boxes, self.static_limit))
         self._add_flanges(acc, np.arange(len(X_WH)), X_WH, q, boxes, self.static_limit)
         return acc.result(self.static_limit, 1)
 
@@ -370,8 +369,8 @@ class ExecutableCheck:
             rep = np.repeat(alive, len(back))
             X = X_WH[rep].copy()
             X[:, :3, 3] -= np.tile(back, len(alive))[:, None] * X[:, :3, 2]
-            acc.add(0, *self._body_gap(self.hand.palm_cells, self.hand.palm_sphere, X, boxes, self.motion_limit,
-                                       self.reference), idx=rep)
+            acc.add(0, *self._body_gap(self.hand.palm_cells, self.hand.palm_sphere, X, boxes, self.motion_limit),
+                    idx=rep)
             self._add_flanges(acc, rep, X, q_pre[rep], boxes, self.motion_limit)
             alive = alive[acc.gap[alive] >= -self.motion_limit]
         return acc.result(self.motion_limit, n)
@@ -384,15 +383,14 @@ class ExecutableCheck:
         for i, f in enumerate(self.hand.model.fingers):
             for j in range(f.n_joints):
                 acc.add(body, *self._body_gap(self.hand.flange_cells(i, j), self.hand.flange_spheres[i, j],
-                                              X_WB[:, i, j], boxes, limit, self.reference), idx=idx)
+                                              X_WB[:, i, j], boxes, limit), idx=idx)
                 body += 1
 
-    @staticmethod
-    def _body_gap(cells, sphere, X_WB, boxes, limit, reference: bool = False) -> tuple:
+    def _body_gap(self, cells, sphere, X_WB, boxes, limit) -> tuple:
         """Smallest sample signed distance of one body at poses X_WB (N, 4, 4) to the boxes,
         decided against ``-limit``: a bounding-sphere test per box first, then the point
         cells of the poses that may overlap that box (:func:`_cells_gap`), with the poses
-        in that box's frame (``reference``: in W).
+        in that box's frame (with ``self.reference``: in W).
         -> (gap (N,), attaining point (N, 3) in W, NaN where not refused)."""
         N = len(X_WB)
         gap = np.full(N, np.inf)
@@ -405,7 +403,7 @@ class ExecutableCheck:
             near = np.flatnonzero(is_near[:, k])
             if not len(near):
                 continue
-            if reference:
+            if self.reference:
                 g, p = _cells_gap(cells, X_WB[near], lambda P, k=k: boxes.box_distance(k, P), limit)
             else:
                 g, p_B = _cells_gap_in_box(cells, boxes.poses_in_box(k, X_WB[near]), boxes.half[k], limit)
