@@ -2,7 +2,7 @@
 an independent oracle, determinism under any worker count, and ``--resume``
 (after SIGKILL, a lost replays directory, a changed SPEC) giving a complete,
 duplicate-free set of replays.  Engine tests use the station-shaped fake
-trial function (tests/campaign_fakes.py); tests/test_record_station.py runs
+trial function (tests/campaign_fakes.py); tests/test_regression_trials.py runs
 the real station."""
 import os
 import signal

@@ -151,3 +151,32 @@ def test_cache_key_changes_with_the_planners_own_defaults(monkeypatch):
     orig = nc_planner.NCParams
     monkeypatch.setattr(nc_planner, "NCParams", lambda: orig(placement_tries=24))
     assert database_cache.cache_key("0" * 64, "nc", PlannerParams(), 10, 0) != a
+
+
+def test_cache_key_changes_with_a_collision_piece_of_the_hand(monkeypatch, tmp_path):
+    """The hand's collision pieces are files of their own: editing one (the SDF unchanged) gives
+    a new key, editing a visual mesh does not (the planner never reads it)."""
+    import shutil
+
+    from ncgrasp import models
+    from ncgrasp.planning.grasp.sampler import PlannerParams
+
+    def key():
+        return database_cache.cache_key("0" * 64, "nc", PlannerParams(), 10, 0)
+
+    original = key()
+    src = models.hand_sdf_path().parent
+    shutil.copytree(src, tmp_path / src.name)
+    sdf = tmp_path / src.name / models.hand_sdf_path().name
+    monkeypatch.setattr(models, "hand_sdf_path", lambda: sdf)
+    assert key() == original                      # the same bytes, somewhere else
+    pieces = sorted((sdf.parent / "collision").glob("*.obj"))
+    assert pieces, "the hand has collision pieces"
+    visual = sorted((sdf.parent / "meshes").glob("*.obj"))[0]
+    visual.write_text(visual.read_text() + "# edited\n")
+    assert key() == original
+    pieces[0].write_text(pieces[0].read_text() + "# edited\n")
+    assert key() != original
+    pieces[0].unlink()
+    with pytest.raises(FileNotFoundError):
+        key()

@@ -175,24 +175,5 @@ def test_pd_trial_closes_for_close_time():
     assert d["phases"]["closed"] - d["phases"]["close"] == pytest.approx(sc.hand.close_time, abs=1e-9)
 
 
-@pytest.mark.slow
-def test_guarded_trial_lifts_when_the_closing_is_done():
-    """A trial under ``hand.closing=guarded``: the closing's squeeze is recorded, the hand
-    lifts when the driver reports done (before the timeout, re-timing the pick), and the
-    same seed gives the same trial."""
-    from ncgrasp.station.trial import run_trial
-
-    overrides = ["object_name=cylinder", "planner=random", "object.drop_orientation=upright",
-                 "selection.max_approach_z=-0.5", "hand.closing=guarded",
-                 "selection.database_support=none"]   # as tests/test_trial.py's BOX_TOP
-    sc = load_scenario(None, overrides)
-    r = run_trial(sc, 0)
-    d = r.to_dict()
-    assert d["outcome"] != "error", d["diagnostics"]
-    assert d["closing"]["status"] in ("balanced", "unbalanced")
-    assert max(abs(t) for t in d["closing"]["tau"]) <= sc.hand.guarded.squeeze_torque + 1e-9
-    ph = d["phases"]
-    assert ph["close"] < ph["closed"] < ph["close"] + sc.hand.guarded.timeout - 1e-6
-    assert ph["closed"] < ph["lifted"] < ph["arrive"] < ph["open"] < ph["end"]
-    again = run_trial(sc, 0)
-    assert again.comparable() == r.comparable()
+# A station trial under the guarded closing: tests/test_perception.py's
+# test_guarded_trial_lifts_when_the_closing_is_done (it shares that file's top-grasp trial).

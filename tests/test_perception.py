@@ -353,18 +353,47 @@ def test_rgbd_trial_is_deterministic_for_a_seed():
     assert a.comparable() == b.comparable()
 
 
-@pytest.mark.slow
-def test_rgbd_top_grasp_trial_delivers():
-    """A top-grasp trial of the upright cylinder with the camera (on the manufacturer's hand no
-    top grasp of the 50 mm box clears the bin at seed 0): the estimate is within
-    2 mm / 2 deg and the object reaches the tray (the pick starts from the look pose, so its
-    trajectories, and the slip, differ from the truth_noise trial's)."""
-    from ncgrasp.station.trial.classify import Outcome
+#: the upright cylinder picked from above with the camera, under the default (guarded) closing:
+#: the station's default pipeline on tests/test_trial.py's BOX_TOP (on the manufacturer's hand
+#: no top grasp of the 50 mm box clears the bin at seed 0)
+RGBD_TOP = ["object_name=cylinder", "planner=random", "object.drop_orientation=upright",
+            "selection.max_approach_z=-0.5", "perception.mode=rgbd", "hand.closing=guarded",
+            "selection.database_support=none"]
+
+
+@pytest.fixture(scope="module")
+def rgbd_top():
+    """(scenario, result) of one RGBD_TOP trial at seed 0, shared by the tests of that trial
+    (a trial is ~45 s of CPU; its determinism under rgbd + guarded closing is
+    test_rgbd_trial_is_deterministic_for_a_seed's)."""
     from ncgrasp.station.trial import run_trial
 
-    scenario = load_scenario(None, ["object_name=cylinder", "planner=random", "object.drop_orientation=upright",
-                                    "selection.max_approach_z=-0.5", "perception.mode=rgbd",
-                                    "selection.database_support=none"])   # as tests/test_trial.py's BOX_TOP
-    r = run_trial(scenario, 0)
+    scenario = load_scenario(None, RGBD_TOP)
+    return scenario, run_trial(scenario, 0)
+
+
+@pytest.mark.slow
+def test_rgbd_top_grasp_trial_delivers(rgbd_top):
+    """A top-grasp trial with the camera: the estimate is within 2 mm / 2 deg and the object
+    reaches the tray (the pick starts from the look pose, so its trajectories, and the slip,
+    differ from the truth_noise trial's)."""
+    from ncgrasp.station.trial.classify import Outcome
+
+    _, r = rgbd_top
     assert r.perception["position_error"] < 0.002 and r.perception["rotation_error_deg"] < 2.0
     assert r.outcome in (Outcome.SUCCESS, Outcome.SUCCESS_SLIDING), r.to_dict()
+
+
+@pytest.mark.slow
+def test_guarded_trial_lifts_when_the_closing_is_done(rgbd_top):
+    """A trial under ``hand.closing=guarded`` (tests/test_guarded_closing.py tests the driver):
+    the closing's squeeze is recorded, within the squeeze bound, and the hand lifts when the
+    driver reports done (before the timeout, re-timing the pick)."""
+    sc, r = rgbd_top
+    d = r.to_dict()
+    assert d["outcome"] != "error", d["diagnostics"]
+    assert d["closing"]["status"] in ("balanced", "unbalanced")
+    assert max(abs(t) for t in d["closing"]["tau"]) <= sc.hand.guarded.squeeze_torque + 1e-9
+    ph = d["phases"]
+    assert ph["close"] < ph["closed"] < ph["close"] + sc.hand.guarded.timeout - 1e-6
+    assert ph["closed"] < ph["lifted"] < ph["arrive"] < ph["open"] < ph["end"]

@@ -18,6 +18,11 @@ their outcomes are not the published table's: with retrieval's 3 mm tolerance th
 pinned 400-grasp databases give success and fail_motion_planning only), so a change
 of the station or the engine that alters a trial fails here.
 
+The same campaign's rows are the unrecorded side of the replay tests below: a recorded campaign of
+the DoraLogo's trial 0 (both planners) must give them field by field, and its replays and report
+must open in headless Chromium. (These were tests/test_record_station.py, with a plain campaign of
+their own; the station's trials are the suite's largest cost.)
+
 A change that alters an outcome fails this test.  If the change is
 intended, regenerate the golden file from a real run and commit it with the
 reason in the commit message::
@@ -32,7 +37,9 @@ import json
 import sys
 import tempfile
 from pathlib import Path
+from urllib.parse import unquote, urlparse
 
+import numpy as np
 import pytest
 
 GOLDEN = Path(__file__).resolve().parent / "golden" / "regression_trials.json"
@@ -69,21 +76,114 @@ def _outcomes(rows) -> dict:
     return {r["trial_id"]: {"seed": r["seed"], "outcome": r["outcome"]} for r in rows}
 
 
-@pytest.mark.slow
-def test_regression_trials_match_golden(tmp_path):
+@pytest.fixture(scope="module")
+def regression_rows(tmp_path_factory):
+    """The mini-campaign's rows (skips, with the reason, if the station does not import)."""
     reason = _station_available()
     if reason is not None:
         pytest.skip(reason)
+    return run_mini_campaign(tmp_path_factory.mktemp("regression"))
+
+
+@pytest.mark.slow
+def test_regression_trials_match_golden(regression_rows):
     assert GOLDEN.exists(), f"{GOLDEN} missing: generate it with `python {__file__} --update-golden`"
     golden = json.loads(GOLDEN.read_text())
     assert golden["master_seed"] == MASTER_SEED and golden["objects"] == list(OBJECTS)
-    rows = run_mini_campaign(tmp_path)
+    rows = regression_rows
     errors = {r["trial_id"]: (r.get("engine_error") or {}).get("message") for r in rows
               if r["outcome"] == "error"}
     got = _outcomes(rows)
     assert got == golden["trials"], (
         f"outcomes changed (errors: {errors}); if intended, run "
         f"`python tests/test_regression_trials.py --update-golden` and say why in the commit")
+
+
+# ------------------------------------------------------------------ recorded replays
+#: the DoraLogo's trial 0 on the pinned databases: the NC one executes a grasp, the random one
+#: fails at motion planning (tests/golden/regression_trials.json): both kinds of trial
+RECORDED_OBJECTS = ("doralogo",)
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    """(out, result) of a recorded campaign of RECORDED_OBJECTS' trial 0, on one worker (each
+    Meshcat rig reused by a second trial), while the mini-campaign ran on two with other
+    trials before: equal rows also mean that neither a rig's history nor the recording leaks
+    into a trial."""
+    from ncgrasp.experiments.campaign.record import parse_record_spec
+    from ncgrasp.experiments.paper.table2 import CampaignConfig, run_campaign
+
+    out = tmp_path_factory.mktemp("recorded")
+    cfg = CampaignConfig(objects=RECORDED_OBJECTS, planners=PLANNERS, n_trials=1, master_seed=MASTER_SEED,
+                         out=out, workers=1, timeout_s=600.0, grasp_db_dir=DB_DIR,
+                         record=parse_record_spec("first:1"))
+    return out, run_campaign(cfg, progress=False)
+
+
+def bin_fraction(img) -> float:
+    """Share of the picture showing the bin's blue (diffuse 0.2 0.45 0.7 in models/workcell/bin.sdf)."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return float(((b > r + 0.25) & (b > g + 0.08)).mean())
+
+
+@pytest.mark.slow
+def test_recorded_rows_equal_unrecorded_rows(recorded, regression_rows):
+    from ncgrasp.experiments.campaign.rows import row_key
+
+    _, rec = recorded
+    assert len(rec.rows) == 2
+    assert not any(r["outcome"] == "error" for r in rec.rows), [r.get("engine_error") for r in rec.rows]
+    a = {r["trial_id"]: r for r in rec.rows}
+    b = {r["trial_id"]: r for r in regression_rows if r["trial_id"] in a}
+    assert {row_key(r) for r in a.values()} == {row_key(r) for r in b.values()}
+    for tid in a:  # field by field, wall-clock fields aside
+        ra = {k: v for k, v in a[tid]["result"].items() if k != "wall"}
+        rb = {k: v for k, v in b[tid]["result"].items() if k != "wall"}
+        assert ra == rb, tid
+        assert a[tid]["grasp_metrics"] == b[tid]["grasp_metrics"]
+        assert a[tid]["result"]["wall"]["record"] > 0 and "record" not in b[tid]["result"]["wall"]
+    assert {r["outcome"] for r in rec.rows} >= {"fail_motion_planning"}
+
+
+@pytest.mark.slow
+def test_every_trial_has_a_replay_framing_the_bin(recorded):
+    from headless_chromium import find_chromium, image_stats, load_page
+
+    out, rec = recorded
+    files = sorted((out / "replays").rglob("*.html"))
+    assert [f.relative_to(out / "replays").as_posix() for f in files] == sorted(
+        f"{r['trial_id']}.html" for r in rec.rows)
+    for f in files:  # standalone Meshcat pages: the viewer's code and the scene are inline (> 1 MB)
+        text = f.read_text()
+        assert len(text) > 1_000_000 and "<html" in text.lower()
+    exe = find_chromium()
+    if exe is None:
+        pytest.skip(reason="chromium is not installed and could not be installed with apt-get")
+    rep = load_page(exe, (out / "replays" / "doralogo" / "nc" / "0000.html").as_uri(), width=800, height=600,
+                    settle_s=2.0, webgl=True)
+    assert rep.exceptions == [], rep.exceptions
+    img = image_stats(rep.screenshot)
+    colors = np.unique((img * 255).astype(np.uint8).reshape(-1, 3), axis=0)
+    assert img.std() > 0.03 and len(colors) > 50, "blank replay"
+    # Meshcat's default view of the whole floor shows the bin on ~0.4 % of the
+    # picture; framed on the pick it covers several percent
+    assert bin_fraction(img) > 0.02, bin_fraction(img)
+
+
+@pytest.mark.slow
+def test_report_of_a_recorded_station_campaign_in_chromium(recorded):
+    from headless_chromium import find_chromium, load_page
+
+    out, rec = recorded
+    exe = find_chromium()
+    if exe is None:
+        pytest.skip(reason="chromium is not installed and could not be installed with apt-get")
+    rep = load_page(exe, (out / "report.html").as_uri(), width=1250, height=2000, attribute="data-report-ready")
+    assert rep.problems() == [] and rep.console == [], rep.problems()
+    assert rep.attribute == "1"
+    targets = {Path(unquote(urlparse(u).path)) for u in rep.links if not urlparse(u).fragment}
+    assert targets == set((out / "replays").rglob("*.html")) and len(targets) == len(rec.rows)
 
 
 def _update_golden(rebuild_dbs: bool) -> int:

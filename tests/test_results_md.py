@@ -34,8 +34,9 @@ COMMANDS = {
                         *FAKE], ["bench-campaign"]),
     "bench-trial": (["bench-trial", "--object", "cylinder", "--planner", "random", "--seeds", "0", "--configs",
                      "hydro_4ms", *CYLINDER_TOP], ["bench-trial"]),
+    # two candidates: the markdown is this test's; every candidate's diagnosis is tests/test_station_diagnose.py's
     "diagnose-ik": (["diagnose-ik", "--objects", "cylinder", "--planners", "random", "--seeds", "0", "--quiet",
-                     *CYLINDER_TOP], ["diagnose-ik"]),
+                     "--max-candidates", "2", *CYLINDER_TOP], ["diagnose-ik"]),
 }
 
 

@@ -3,7 +3,8 @@
 ``get_or_build(object_or_mesh, planner)`` returns the database of one object
 and planner, building it on first use and afterwards only loading it.  The
 file name carries a key hashed from everything that determines the grasps:
-the mesh's sha256, the hand SDF's sha256, the planner, every planner/closing/
+the mesh's sha256, the hand's sha256 (its SDF and the collision meshes the SDF names:
+the planner samples its hand from those), the planner, every planner/closing/
 metric parameter, the number of grasps, the seed, the schema version and the
 planners' :data:`ALGORITHM_VERSION` — so a
 changed mesh or parameter gets a new database and a cached one is never
@@ -129,8 +130,24 @@ def cache_dir(override: str | os.PathLike | None = None) -> Path:
 _cache_dir = cache_dir  # get_or_build's parameter of the same name shadows the function
 
 
-def _file_sha(path) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+def hand_sha(sdf_path: str | os.PathLike | None = None) -> str:
+    """sha256 of the hand as the planner reads it: the SDF's bytes, then the name and bytes of
+    every collision mesh it names (in document order; relative URIs against the SDF's folder,
+    ``package://`` ones through :func:`ncgrasp.models.resolve`). The pieces are separate files,
+    so a changed piece with an unchanged SDF gets a new key too.
+
+    sdf_path : path, optional — default :func:`ncgrasp.models.hand_sdf_path`
+    Raises FileNotFoundError if a named mesh is missing."""
+    import xml.etree.ElementTree as ET
+
+    sdf = Path(sdf_path) if sdf_path is not None else models.hand_sdf_path()
+    h = hashlib.sha256(sdf.read_bytes())
+    for uri in ET.parse(sdf).getroot().iterfind(".//collision/geometry/mesh/uri"):
+        text = uri.text.strip()
+        path = models.resolve(text.split("://", 1)[1].split("/", 1)[1]) if text.startswith("package://") \
+            else sdf.parent / text
+        h.update(b"\0" + text.encode() + b"\0" + path.read_bytes())
+    return h.hexdigest()
 
 
 def planner_defaults(planner: str) -> dict:
@@ -152,7 +169,7 @@ def cache_key(mesh_sha: str, planner: str, params: PlannerParams, n_grasps: int,
     pp.pop("time_budget_s")  # how long we may wait does not change the grasps
     if pp.get("support", 0) is None:   # free-space planning: the key it had before the option
         pp.pop("support")
-    blob = json.dumps({"mesh": mesh_sha, "hand": _file_sha(models.hand_sdf_path()), "planner": planner,
+    blob = json.dumps({"mesh": mesh_sha, "hand": hand_sha(), "planner": planner,
                        "params": pp, "planner_params": planner_defaults(planner), "n_grasps": int(n_grasps),
                        "seed": int(seed), "schema": SCHEMA_VERSION, "algorithm": ALGORITHM_VERSION},
                       sort_keys=True, default=str)
