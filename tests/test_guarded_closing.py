@@ -9,7 +9,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from ncgrasp import models
-from ncgrasp.models.hand_names import FLANGES, HAND_JOINTS, HELD_MASK, JOINT_FINGER, joint_guard
+from ncgrasp.models.hand_names import HAND_JOINTS, HELD_MASK, JOINT_FINGER, joint_guard
 
 #: the proximal flexion joints (finger_<f>_middle_joint) in HAND_JOINTS
 PROXIMAL = [HAND_JOINTS.index(f"finger_{f}_middle_joint") for f in ("middle", "left", "right")]
