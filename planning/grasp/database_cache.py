@@ -132,21 +132,21 @@ _cache_dir = cache_dir  # get_or_build's parameter of the same name shadows the 
 
 def hand_sha(sdf_path: str | os.PathLike | None = None) -> str:
     """sha256 of the hand as the planner reads it: the SDF's bytes, then the name and bytes of
-    every collision mesh it names (in document order; relative URIs against the SDF's folder,
-    ``package://`` ones through :func:`ncgrasp.models.resolve`). The pieces are separate files,
-    so a changed piece with an unchanged SDF gets a new key too.
+    every collision mesh it names (in document order, URIs relative to the SDF's folder, as
+    :mod:`ncgrasp.models.real_hand_sdf` writes them). The pieces are separate files, so a
+    changed piece with an unchanged SDF gets a new key too.
 
     sdf_path : path, optional — default :func:`ncgrasp.models.hand_sdf_path`
-    Raises FileNotFoundError if a named mesh is missing."""
+    Raises FileNotFoundError if a named mesh is missing, ValueError for a URI with a scheme."""
     import xml.etree.ElementTree as ET
 
     sdf = Path(sdf_path) if sdf_path is not None else models.hand_sdf_path()
     h = hashlib.sha256(sdf.read_bytes())
     for uri in ET.parse(sdf).getroot().iterfind(".//collision/geometry/mesh/uri"):
         text = uri.text.strip()
-        path = models.resolve(text.split("://", 1)[1].split("/", 1)[1]) if text.startswith("package://") \
-            else sdf.parent / text
-        h.update(b"\0" + text.encode() + b"\0" + path.read_bytes())
+        if "://" in text:
+            raise ValueError(f"hand SDF {sdf}: collision mesh {text!r} is not relative to the SDF's folder")
+        h.update(b"\0" + text.encode() + b"\0" + (sdf.parent / text).read_bytes())
     return h.hexdigest()
 
 
