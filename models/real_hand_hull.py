@@ -46,7 +46,7 @@ def face_crosses(vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     return np.stack([np.linalg.norm(np.cross(q - p, r - p), axis=1) for p, q, r in faces], axis=1)
 
 
-def _outside(point: np.ndarray, others: np.ndarray, near: int = 40, weight: float = 1e3) -> float:
+def distance_outside_hull(point: np.ndarray, others: np.ndarray, near: int = 40, weight: float = 1e3) -> float:
     """Distance [m] from ``point`` to the hull of its ``near`` nearest ``others``: an upper bound
     of its distance to the hull of all ``others`` (non-negative least squares over convex weights,
     the unit-sum row weighted by ``weight``)."""
@@ -96,7 +96,7 @@ def sliver_free(points: np.ndarray) -> np.ndarray:
         if not np.any(thin):
             return pts
         candidates = np.unique(tri[thin])
-        drops = [_outside(pts[k], np.delete(pts, k, axis=0)) for k in candidates]
+        drops = [distance_outside_hull(pts[k], np.delete(pts, k, axis=0)) for k in candidates]
         best = int(np.argmin(drops))
         if drops[best] > MAX_DROP:
             raise ValueError(f"a thin hull face needs a {drops[best] * 1e3:.3f} mm move (> MAX_DROP)")

@@ -41,26 +41,61 @@ def test_hand_in_free_space_and_fingers_on_the_floor_are_not_blocked(probe):
     assert probe.deepest_penetration(palm_down(0.18), q) < -0.01
 
 
-def test_the_probe_changes_no_decision_of_a_trial():
-    """Same trial with and without the pre-filter: identical results but for the label of a rejection
-    (the skipped IK solves would have been rejected; the random stream is kept)."""
+def _planned_pick(probe: str):
+    """One duck/random trial run up to its pick plan, with the hand probe on or off: (the planner's
+    PickPlan or None, its rejection counts, its search record). The trial stops there (the planner
+    returns no plan to it): everything after the plan is the same simulation of the same plan."""
     from ncgrasp.experiments.campaign.specs import trial_seed
     from ncgrasp.station.scenario import load_scenario
     from ncgrasp.station.trial import run_trial
+    from ncgrasp.station.trial.rig import get_rig
 
-    results = []
-    for probe in ("false", "true"):
-        # retrieval's check refuses what the probe would (issue 23); a lax tolerance lets
-        # grasps through to the IK so that the probe has work to do
-        s = load_scenario(None, ["object_name=duck", "planner=random", f"ik.hand_probe={probe}",
-                                 "retrieval.max_overlap=0.02", f"grasp_db={DB_DIR / 'duck-random.json'}"])
-        results.append(run_trial(s, trial_seed(0, "duck", 0)).comparable())
-    assert results[0]["rejections"].get("grasp_ik_ee_collision", 0) > 0, "the seed must exercise the probe"
-    # the same plan and outcome; a skipped solve counts as ee_collision even where the full IK would
-    # have stopped earlier with no_solution (with the real hand: 1 of 60 candidates at this seed)
-    without, with_probe = ({k: v for k, v in r.items() if k != "rejections"} for r in results)
-    assert without == with_probe
-    assert sum(results[0]["rejections"].values()) == sum(results[1]["rejections"].values())
-    moved = {k: results[1]["rejections"].get(k, 0) - results[0]["rejections"].get(k, 0)
-             for k in set(results[0]["rejections"]) | set(results[1]["rejections"])}
+    # retrieval's check refuses what the probe would (issue 23); a lax tolerance lets
+    # grasps through to the IK so that the probe has work to do
+    scenario = load_scenario(None, ["object_name=duck", "planner=random", f"ik.hand_probe={probe}",
+                                    "retrieval.max_overlap=0.02", f"grasp_db={DB_DIR / 'duck-random.json'}"])
+    rig = get_rig(scenario)
+    planner, captured = rig.planner, {}
+    real_plan = planner.plan
+
+    def capture(*args):
+        plan, rejections = real_plan(*args)
+        captured.update(plan=plan, rejections=dict(rejections), search=dict(planner.last_search))
+        return None, rejections
+
+    planner.plan = capture  # this instance only; restored below
+    try:
+        run_trial(scenario, trial_seed(0, "duck", 0), rig=rig)
+    finally:
+        del planner.plan
+    return captured["plan"], captured["rejections"], captured["search"]
+
+
+def _plan_summary(plan) -> dict:
+    """A PickPlan's decisions: the grasp, the configurations and the trajectories' samples."""
+    if plan is None:
+        return {}
+    out = {"grasp_id": plan.candidate.grasp_id, "tried": plan.tried}
+    for name in ("q_pregrasp", "q_grasp", "q_lift", "q_drop", "base_q_start", "base_q_drop"):
+        value = getattr(plan, name)
+        out[name] = None if value is None else np.asarray(value).tolist()
+    for name in ("to_pregrasp", "approach", "lift", "base_turn", "transport"):
+        traj = getattr(plan, name)
+        out[name] = [traj.times.tolist(), traj.q.tolist(), traj.v.tolist(), traj.a.tolist()]
+    return out
+
+
+def test_the_probe_changes_no_decision_of_a_trial():
+    """The same trial planned with and without the pre-filter: the same pick plan (grasp,
+    configurations, trajectories) and the same number of rejections, but for the label of a
+    rejection (the skipped IK solves would have been rejected; the random stream is kept). The
+    execution of equal plans is the same simulation (tests/test_trial.py checks its determinism)."""
+    (plan0, rej0, search0), (plan1, rej1, search1) = _planned_pick("false"), _planned_pick("true")
+    assert rej0.get("grasp_ik_ee_collision", 0) > 0, "the seed must exercise the probe"
+    assert plan0 is not None, "the seed must plan a pick"
+    assert _plan_summary(plan0) == _plan_summary(plan1)
+    assert sum(rej0.values()) == sum(rej1.values())
+    # a skipped solve counts as ee_collision even where the full IK would have stopped earlier
+    # with no_solution (with the real hand: 1 of 60 candidates at this seed)
+    moved = {k: rej1.get(k, 0) - rej0.get(k, 0) for k in set(rej0) | set(rej1)}
     assert all(v >= 0 for k, v in moved.items() if k == "grasp_ik_ee_collision")

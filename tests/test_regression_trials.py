@@ -14,9 +14,8 @@ user's cache; the planners have their own tests.
 
 Master seed 0: these trials have the seeds of the README's Table II trials 0 and 1
 of every cell, on the pinned databases (since issue 23 not the station's own, so
-their outcomes are not the published table's: with retrieval's 3 mm tolerance the
-pinned 400-grasp databases give success and fail_motion_planning only), so a change
-of the station or the engine that alters a trial fails here.
+their outcomes are not the published table's), so a change of the station or the
+engine that alters a trial fails here. The golden file itself lists the outcomes.
 
 The same campaign's rows are the unrecorded side of the replay tests below: a recorded campaign of
 the DoraLogo's trial 0 (both planners) must give them field by field, and its replays and report

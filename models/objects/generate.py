@@ -16,6 +16,12 @@ Three stages per object (``python -m ncgrasp.models.objects.generate``):
    - ``hull``: a convex object is its own single piece (its convex hull);
    - ``coacd``: otherwise CoACD (fixed seed and parameters,
      :data:`COACD_PARAMS`) splits the concave mesh approximately;
+
+   then every piece is thinned by vertex removal
+   (:mod:`ncgrasp.models.objects.simplify`): it lies at most
+   :data:`~ncgrasp.models.objects.simplify.PIECE_TOLERANCE` (0.5 mm) inside its
+   original anywhere, never outside it, and keeps the vertices it shares with
+   another piece;
 3. **SDF + info**: mass properties from the mesh and the stated density
    (:data:`ncgrasp.models.objects.shapes.DENSITIES`), the SDF (visual = the mesh,
    collision = the pieces, declared convex) and ``objects.json``.
@@ -46,6 +52,7 @@ from scipy.spatial import ConvexHull
 
 from ncgrasp.models.objects import names as object_names
 from ncgrasp.models.objects import shapes
+from ncgrasp.models.objects import simplify
 from ncgrasp.models.fileio import write_atomic
 
 DEFAULT_OUT = Path(__file__).resolve().parent
@@ -190,6 +197,12 @@ def decompose(name: str, mesh: trimesh.Trimesh, shape: shapes.Shape) -> list[tup
     return pieces
 
 
+def simplified(pieces: list[tuple[np.ndarray, np.ndarray]]) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Stage 2b: one object's pieces thinned by :func:`ncgrasp.models.objects.simplify.simplify_pieces`
+    (:data:`~ncgrasp.models.objects.simplify.PIECE_TOLERANCE`), as (vertices, outward faces)."""
+    return [_hull_piece(v) for v in simplify.simplify_pieces([v for v, _ in pieces])]
+
+
 def _coacd_pieces(mesh: trimesh.Trimesh) -> list[tuple[np.ndarray, np.ndarray]]:
     import coacd  # optional dependency (the models extra): only to regenerate the shipped objects
 
@@ -325,7 +338,7 @@ def generate(out: Path = DEFAULT_OUT, only: list[str] | None = None,
             if not pieces:
                 raise FileNotFoundError(f"no convex pieces in {src}")
         else:
-            pieces = decompose(name, mesh, shape)
+            pieces = simplified(decompose(name, mesh, shape))
         odir = out / name
         tmp = Path(tempfile.mkdtemp(dir=out, prefix=f".{name}."))
         try:
@@ -355,6 +368,7 @@ def generate(out: Path = DEFAULT_OUT, only: list[str] | None = None,
         "generator": "models/objects/generate.py",
         "decomposition": {n: methods[n] for n in object_names() if n in methods},
         "coacd_params": COACD_PARAMS,
+        "piece_tolerance": simplify.PIECE_TOLERANCE,
         "coacd_version": _version("coacd"),
         "manifold3d_version": _version("manifold3d"),
         "trimesh_version": trimesh.__version__,
