@@ -24,3 +24,45 @@ if not _CACHE or not os.path.isdir(_CACHE):
     atexit.register(shutil.rmtree, _CACHE, ignore_errors=True)
 os.environ["NCGRASP_CACHE_DIR"] = _CACHE
 
+
+
+#: Scheduling only (no test reads it): the suite's costliest files, costliest first, with their
+#: seconds of one worker's time (the sum of each file's durations in ``python -m pytest -q -n auto
+#: --dist loadfile --durations=60`` at e80666f). ``--dist loadfile`` hands a worker the next file
+#: of its queue when it runs low; by default pytest-xdist orders that queue by the number of
+#: tests in a file, which puts these few-test station files last, where one of them ends the run
+#: alone on one worker. The second file builds the cylinder's free-space database that
+#: test_trial, test_station_diagnose, test_results_md and test_guarded_closing load, so none of
+#: them starts while it is being built (they would wait on its lock). A stale entry only changes
+#: the order.
+COSTLIEST_FILES = (
+    "test_regression_trials.py",    # 406 s: the regression mini-campaign and the recorded one
+    "test_perception.py",           # 313 s: builds the cylinder's free-space database
+    "test_trial.py",                # 193 s
+    "test_hold_test.py",            # 152 s
+    "test_station_diagnose.py",     # 113 s
+    "test_results_md.py",           # 98 s
+    "test_fingerprint_install.py",  # 76 s
+    "test_fast_evaluator.py",       # 75 s
+    "test_lift_test.py",            # 68 s
+    "test_sweep.py",                # 65 s
+    "test_guarded_closing.py",      # 48 s
+    "test_hold_bodex.py",           # 47 s
+    "test_hand_probe.py",           # 46 s
+    "test_real_hand_model.py",      # 43 s
+    "test_campaign_integrity.py",   # 42 s
+    "test_campaign_record.py",      # 41 s
+)
+
+
+def pytest_configure(config):
+    """Keep the collection order for pytest-xdist's file queue (see :data:`COSTLIEST_FILES`)."""
+    if hasattr(config.option, "loadscopereorder"):
+        config.option.loadscopereorder = False
+
+
+def pytest_collection_modifyitems(session, config, items):
+    """The files of :data:`COSTLIEST_FILES` first, in that order, then the others in their
+    collection order; the tests within a file keep theirs (a stable sort)."""
+    rank = {name: k for k, name in enumerate(COSTLIEST_FILES)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
