@@ -252,23 +252,24 @@ def test_cli_small_run_outputs(tmp_path, capsys):
     from ncgrasp.experiments.cli import main
 
     out = tmp_path / "hold"
-    # seed 1: a random pick whose protocol costs 63 s of CPU (seed 0's costs 180 s)
-    rc = main(["hold-test", "--object", "bottle", "--planner", "random", "--grasps", "1", "--seed", "1",
-               "--out", str(out), "--set", _db_override("bottle", "random"), "--set", "hand.closing=pd",
+    # the DoraLogo's NC grasps at seed 0: both slip within 4 simulated s, so the run costs ~30 s
+    # of CPU (bottle/random at seed 1, the earlier choice, ~70 s); what holds is other tests' matter
+    rc = main(["hold-test", "--object", "doralogo", "--planner", "nc", "--grasps", "1", "--seed", "0",
+               "--out", str(out), "--set", _db_override("doralogo", "nc"), "--set", "hand.closing=pd",
                "--no-progress", "--bench",
                "--name", "hold-smoke"])
     assert rc == 0
     rows = [json.loads(line) for line in (out / "hold.jsonl").read_text().splitlines()]
     assert [r["group"] for r in rows] == ["top", "random"]
     for r in rows:
-        assert r["planner"] == "random" and r["object"] == "bottle" and r["status"] == "ok"
+        assert r["planner"] == "nc" and r["object"] == "doralogo" and r["status"] == "ok"
         assert set(r["metrics"]) >= {"standard_l1", "standard_vgws", "nc_l1", "nc_vgws", "standard_force_closure"}
         assert len(r["hold"]) == 14 and r["physical_epsilon"] == min(h["score"] for h in r["hold"])
         assert {"fingers", "all_planned_touching", "object_shift_mm", "at_rest"} <= set(r["realisation"])
         assert r["closing"]["guarded"] is False and r["closing"]["duration"] == pytest.approx(0.5)
     md = (out / "summary.md").read_text()
-    assert "## bottle × random" in md and "holds 1 weight in all 14 directions" in md
-    assert "| bottle / random | 2 (" in md
+    assert "## doralogo × nc" in md and "holds 1 weight in all 14 directions" in md
+    assert "| doralogo / nc | 2 (" in md
     for label in ("standard ε_L1", "standard V_GWS", "NC ε_L1", "NC V_GWS"):
         assert f"| {label} |" in md
     assert (out / "hold.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
