@@ -248,13 +248,13 @@ _NEEDS_EXTRA = pytest.mark.skipif(not _HAS_GENERATOR_DEPS,
 
 
 def _same_tool_versions() -> bool:
-    """Whether manifold3d/coacd/trimesh are the versions that wrote the committed files."""
+    """Whether the tools that wrote the committed files are the installed versions: manifold3d,
+    coacd and trimesh (stages 1-2), scipy and drake (the thinning's least squares and hulls)."""
     from importlib.metadata import version
 
     manifest = json.loads((models.package_root() / "objects" / "MANIFEST.json").read_text())
-    return (version("manifold3d") == manifest["manifold3d_version"]
-            and version("coacd") == manifest["coacd_version"]
-            and version("trimesh") == manifest["trimesh_version"])
+    return all(version(tool) == manifest[f"{tool}_version"]
+               for tool in ("manifold3d", "coacd", "trimesh", "scipy", "drake"))
 
 
 def _assert_same_mesh_geometry(a, b, what):

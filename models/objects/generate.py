@@ -372,6 +372,9 @@ def generate(out: Path = DEFAULT_OUT, only: list[str] | None = None,
         "coacd_version": _version("coacd"),
         "manifold3d_version": _version("manifold3d"),
         "trimesh_version": trimesh.__version__,
+        # the thinning's least squares and hulls (stage 2b)
+        "scipy_version": _version("scipy"),
+        "drake_version": _version("drake"),
         "objects.json": _sha256(info_path),
         "files": dict(sorted(files.items())),
     }
