@@ -67,15 +67,28 @@ def diagnose_trial(overrides: Sequence[str], seed: int, max_candidates: int | No
     ranked candidate (the first ``max_candidates``; None = all)}``."""
     scenario = load_scenario(None, list(overrides))
     rig = get_rig(scenario)
+    result, captured = plan_trial(scenario, seed, rig)
+    cands = captured["candidates"][:max_candidates] if max_candidates is not None else captured["candidates"]
+    rows = [_diagnose_candidate(rig.planner, scenario, captured, rank, cand, seed) for rank, cand in enumerate(cands)]
+    return {"retrieval": {**(result.retrieval or {}), **captured["search"]}, "rejections": captured["rejections"],
+            "rows": rows}
+
+
+def plan_trial(scenario, seed: int, rig) -> tuple:
+    """Run one trial of ``rig`` up to its pick plan and stop it there (the planner hands the trial
+    no plan). -> (the trial's result, ``captured``: the planner's inputs ``q_start``, ``X_WO``,
+    ``candidates`` and ``rng`` (the IK stream before the search), and what it decided: ``plan``
+    (a PickPlan or None), ``rejections``, ``search``). Raises RuntimeError when the trial ended
+    before planning."""
     planner = rig.planner
     captured = {}
     real_plan = planner.plan
 
     def capture(q_start, X_WO, candidates, X_WT, p_OCm, rng):
         # the real search on a copy of the stream (its verdicts), then stop the trial
-        _, rejections = real_plan(q_start, X_WO, candidates, X_WT, p_OCm, copy.deepcopy(rng))
+        plan, rejections = real_plan(q_start, X_WO, candidates, X_WT, p_OCm, copy.deepcopy(rng))
         captured.update(q_start=np.asarray(q_start).copy(), X_WO=X_WO, candidates=list(candidates), rng=rng,
-                        rejections=dict(rejections), search=dict(planner.last_search))
+                        plan=plan, rejections=dict(rejections), search=dict(planner.last_search))
         return None, rejections
 
     planner.plan = capture  # this instance only; restored below
@@ -85,10 +98,7 @@ def diagnose_trial(overrides: Sequence[str], seed: int, max_candidates: int | No
         del planner.plan
     if "candidates" not in captured:
         raise RuntimeError(f"trial {seed} ended before planning: {result.outcome.value} ({result.diagnostics})")
-    cands = captured["candidates"][:max_candidates] if max_candidates is not None else captured["candidates"]
-    rows = [_diagnose_candidate(planner, scenario, captured, rank, cand, seed) for rank, cand in enumerate(cands)]
-    return {"retrieval": {**(result.retrieval or {}), **captured["search"]}, "rejections": captured["rejections"],
-            "rows": rows}
+    return result, captured
 
 
 def _diagnose_candidate(planner, scenario, captured: dict, rank: int, cand, seed: int) -> dict:

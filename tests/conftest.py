@@ -25,7 +25,6 @@ if not _CACHE or not os.path.isdir(_CACHE):
 os.environ["NCGRASP_CACHE_DIR"] = _CACHE
 
 
-
 #: Scheduling only (no test reads it): the suite's costliest files, costliest first, with their
 #: seconds of one worker's time (the sum of each file's durations in ``python -m pytest -q -n auto
 #: --dist loadfile --durations=60`` at e80666f). ``--dist loadfile`` hands a worker the next file

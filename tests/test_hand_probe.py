@@ -42,33 +42,21 @@ def test_hand_in_free_space_and_fingers_on_the_floor_are_not_blocked(probe):
 
 
 def _planned_pick(probe: str):
-    """One duck/random trial run up to its pick plan, with the hand probe on or off: (the planner's
-    PickPlan or None, its rejection counts, its search record). The trial stops there (the planner
-    returns no plan to it): everything after the plan is the same simulation of the same plan."""
+    """One duck/random trial run up to its pick plan, with the hand probe on or off
+    (:func:`ncgrasp.station.ik_diagnosis.plan_trial`): (the planner's PickPlan or None, its
+    rejection counts). Everything after the plan is the same simulation of
+    the same plan."""
     from ncgrasp.experiments.campaign.specs import trial_seed
+    from ncgrasp.station.ik_diagnosis import plan_trial
     from ncgrasp.station.scenario import load_scenario
-    from ncgrasp.station.trial import run_trial
     from ncgrasp.station.trial.rig import get_rig
 
     # retrieval's check refuses what the probe would (issue 23); a lax tolerance lets
     # grasps through to the IK so that the probe has work to do
     scenario = load_scenario(None, ["object_name=duck", "planner=random", f"ik.hand_probe={probe}",
                                     "retrieval.max_overlap=0.02", f"grasp_db={DB_DIR / 'duck-random.json'}"])
-    rig = get_rig(scenario)
-    planner, captured = rig.planner, {}
-    real_plan = planner.plan
-
-    def capture(*args):
-        plan, rejections = real_plan(*args)
-        captured.update(plan=plan, rejections=dict(rejections), search=dict(planner.last_search))
-        return None, rejections
-
-    planner.plan = capture  # this instance only; restored below
-    try:
-        run_trial(scenario, trial_seed(0, "duck", 0), rig=rig)
-    finally:
-        del planner.plan
-    return captured["plan"], captured["rejections"], captured["search"]
+    _, captured = plan_trial(scenario, trial_seed(0, "duck", 0), get_rig(scenario))
+    return captured["plan"], captured["rejections"]
 
 
 def _plan_summary(plan) -> dict:
@@ -90,7 +78,7 @@ def test_the_probe_changes_no_decision_of_a_trial():
     configurations, trajectories) and the same number of rejections, but for the label of a
     rejection (the skipped IK solves would have been rejected; the random stream is kept). The
     execution of equal plans is the same simulation (tests/test_trial.py checks its determinism)."""
-    (plan0, rej0, search0), (plan1, rej1, search1) = _planned_pick("false"), _planned_pick("true")
+    (plan0, rej0), (plan1, rej1) = _planned_pick("false"), _planned_pick("true")
     assert rej0.get("grasp_ik_ee_collision", 0) > 0, "the seed must exercise the probe"
     assert plan0 is not None, "the seed must plan a pick"
     assert _plan_summary(plan0) == _plan_summary(plan1)

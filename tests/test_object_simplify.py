@@ -103,29 +103,20 @@ def _committed_and_original_pieces():
     return out
 
 
-def _has_generator_deps() -> bool:
-    try:
-        import coacd  # noqa: F401
-        import manifold3d  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
-@pytest.mark.skipif(not _has_generator_deps(),
-                    reason="rebuilding the unthinned pieces needs the models extra (manifold3d, coacd)")
 def test_committed_pieces_lie_within_the_tolerance_inside_their_parts():
     """Every shipped object's pieces against the decomposition's pieces before thinning: inside them
     (never overfilling), every original vertex within PIECE_TOLERANCE + MAX_DROP, and the vertices an
     original piece shares with another piece all kept."""
+    pytest.importorskip("manifold3d", reason="rebuilding the unthinned pieces needs the models extra")
+    pytest.importorskip("coacd", reason="rebuilding the unthinned pieces needs the models extra")
     for name, (committed, original) in _committed_and_original_pieces().items():
         assert len(committed) == len(original), name
-        for k, (new, old) in enumerate(zip(committed, original)):
+        hulls = [simplify.hull_vertices(o) for o in original]
+        for k, (new, old) in enumerate(zip(committed, hulls)):
             assert _inside(new, old).max() <= ROUNDING, f"{name} piece {k} grows"
-            error = simplify.deviation(simplify.hull_vertices(old), new).max()
+            error = simplify.deviation(old, new).max()
             assert error <= simplify.PIECE_TOLERANCE + MAX_DROP, f"{name} piece {k}: {error * 1e3:.3f} mm"
-            others = [simplify.hull_vertices(o) for j, o in enumerate(original) if j != k]
-            seam = simplify.hull_vertices(old)[simplify.seam_vertices(simplify.hull_vertices(old), others)]
+            seam = old[simplify.seam_vertices(old, hulls[:k] + hulls[k + 1:])]
             if len(seam):
                 gap = np.min(np.linalg.norm(seam[:, None, :] - new[None, :, :], axis=2), axis=1)
                 assert gap.max() <= ROUNDING * 10, f"{name} piece {k} lost a seam vertex"
