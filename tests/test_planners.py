@@ -283,3 +283,31 @@ def test_nc_params_validation():
         NCParams(placement_tries=0)
     with pytest.raises(ValueError, match="max_tilt"):
         NCParams(max_tilt=2.0)
+
+
+def test_random_standoff_spans_the_open_fingers_reach(bottle):
+    """The default standoff range ends at the open hand's reach beyond the tcp, so every
+    candidate's open fingers reach the object's near side (the hull's lowest point along the
+    approach), and the draws come to within a millimetre of just meeting it."""
+    from ncgrasp.planning.grasp.random_planner import RandomParams, open_hand_reach
+    from ncgrasp.planning.grasp.hand import transform_points
+
+    mesh = bottle.mesh
+    planner = RandomPlanner(mesh, com=bottle.com)
+    reach = open_hand_reach(planner.hand, planner._q_open)
+    assert planner.standoff == (0.0, reach) and 0.05 < reach < 0.3
+    batch = planner.propose(np.random.default_rng(3), 4000)
+    d = batch.X_OH[:, :3, 2]                                             # approach in O
+    X_HB = planner.hand.link_poses(planner._q_open[None])[0]
+    tip = np.full(len(d), -np.inf)
+    for i, f in enumerate(planner.hand.fingers):
+        for j, pts in enumerate(f.points):
+            p_O = transform_points(batch.X_OH @ X_HB[i, j], pts)          # (B, P, 3)
+            tip = np.maximum(tip, np.einsum("bpi,bi->bp", p_O, d).max(axis=1))
+    near = (np.asarray(mesh.convex_hull.vertices) @ d.T).min(axis=0)  # (B,)
+    past = tip - near                                                    # m beyond the near side
+    assert past.min() >= -1e-9 and past.min() < 1e-3 and past.max() <= reach + 1e-9
+    # a given range is used as given
+    assert RandomPlanner(mesh, com=bottle.com, rand=RandomParams(standoff=(0.0, 0.06))).standoff == (0.0, 0.06)
+    with pytest.raises(ValueError):
+        RandomParams(standoff=(0.1, 0.05))

@@ -18,7 +18,7 @@ their outcomes are not the published table's), so a change of the station or the
 engine that alters a trial fails here. The golden file itself lists the outcomes.
 
 The same campaign's rows are the unrecorded side of the replay tests below: a recorded campaign of
-the DoraLogo's trial 0 (both planners) must give them field by field, and its replays and report
+the duck's NC trials 0 and 1 (an executed grasp and a motion-planning failure) must give them field by field, and its replays and report
 must open in headless Chromium. (These were tests/test_record_station.py, with a plain campaign of
 their own; the station's trials are the suite's largest cost.)
 
@@ -99,14 +99,14 @@ def test_regression_trials_match_golden(regression_rows):
 
 
 # ------------------------------------------------------------------ recorded replays
-#: the DoraLogo's trial 0 on the pinned databases: the NC one executes a grasp, the random one
-#: fails at motion planning (tests/golden/regression_trials.json): both kinds of trial
-RECORDED_OBJECTS = ("doralogo",)
+#: the duck's NC trials 0 and 1 on the pinned databases: trial 0 executes a grasp, trial 1 fails
+#: at motion planning (tests/golden/regression_trials.json): both kinds of trial
+RECORDED_OBJECTS, RECORDED_PLANNERS, RECORDED_TRIALS = ("duck",), ("nc",), 2
 
 
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
-    """(out, result) of a recorded campaign of RECORDED_OBJECTS' trial 0, on one worker (each
+    """(out, result) of a recorded campaign of RECORDED_OBJECTS' first trials, on one worker (each
     Meshcat rig reused by a second trial), while the mini-campaign ran on two with other
     trials before: equal rows also mean that neither a rig's history nor the recording leaks
     into a trial."""
@@ -114,9 +114,10 @@ def recorded(tmp_path_factory):
     from ncgrasp.experiments.paper.table2 import CampaignConfig, run_campaign
 
     out = tmp_path_factory.mktemp("recorded")
-    cfg = CampaignConfig(objects=RECORDED_OBJECTS, planners=PLANNERS, n_trials=1, master_seed=MASTER_SEED,
+    cfg = CampaignConfig(objects=RECORDED_OBJECTS, planners=RECORDED_PLANNERS, n_trials=RECORDED_TRIALS,
+                         master_seed=MASTER_SEED,
                          out=out, workers=1, timeout_s=600.0, grasp_db_dir=DB_DIR,
-                         record=parse_record_spec("first:1"))
+                         record=parse_record_spec(f"first:{RECORDED_TRIALS}"))
     return out, run_campaign(cfg, progress=False)
 
 
@@ -142,7 +143,8 @@ def test_recorded_rows_equal_unrecorded_rows(recorded, regression_rows):
         assert ra == rb, tid
         assert a[tid]["grasp_metrics"] == b[tid]["grasp_metrics"]
         assert a[tid]["result"]["wall"]["record"] > 0 and "record" not in b[tid]["result"]["wall"]
-    assert {r["outcome"] for r in rec.rows} >= {"fail_motion_planning"}
+    assert "fail_motion_planning" in {r["outcome"] for r in rec.rows}
+    assert {r["outcome"] for r in rec.rows} - {"fail_motion_planning"}, "no executed trial recorded"
 
 
 @pytest.mark.slow
@@ -159,7 +161,7 @@ def test_every_trial_has_a_replay_framing_the_bin(recorded):
     exe = find_chromium()
     if exe is None:
         pytest.skip(reason="chromium is not installed and could not be installed with apt-get")
-    rep = load_page(exe, (out / "replays" / "doralogo" / "nc" / "0000.html").as_uri(), width=800, height=600,
+    rep = load_page(exe, (out / "replays" / "duck" / "nc" / "0000.html").as_uri(), width=800, height=600,
                     settle_s=2.0, webgl=True)
     assert rep.exceptions == [], rep.exceptions
     img = image_stats(rep.screenshot)

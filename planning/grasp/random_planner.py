@@ -3,7 +3,10 @@
 Random hand poses around the object: the approach direction (the ``tcp``
 frame's +z, pointing at the object) uniform on the sphere, a uniform roll
 about it, an aim point jittered around the object's centre, and a random
-standoff of the palm from the object's extent along the approach.  All three
+standoff of the palm from the object's extent along the approach: by default
+uniform from 0 to the open fingers' reach beyond the tcp
+(:func:`open_hand_reach`), i.e. from the fingertips passing the object's near
+side by their whole reach to the fingertips just meeting it.  All three
 fingers close from the open pre-shape (:mod:`ncgrasp.planning.grasp.kinematic_closing`); poses where
 all three fingers touch are kept and evaluated exactly like the NC planner's
 (:class:`ncgrasp.planning.grasp.sampler.GraspSampler`).
@@ -24,7 +27,7 @@ from ncgrasp.planning.grasp.nc_planner import NCParams
 from ncgrasp.planning.grasp.sampler import CandidateBatch, GraspSampler, PlannerParams, PlanStatus
 from ncgrasp.planning.metric.quality import evaluate, ranking_hull
 
-__all__ = ["RandomParams", "RandomPlanner", "RandomTopKPlanner", "plan"]
+__all__ = ["RandomParams", "RandomPlanner", "RandomTopKPlanner", "open_hand_reach", "plan"]
 
 
 @dataclass(frozen=True)
@@ -33,20 +36,40 @@ class RandomParams:
 
     Attributes
     ----------
-    standoff : (float, float) — range of the gap between the tcp and the
-        object's extent along the approach (m)
+    standoff : (float, float) or None — range of the gap between the tcp and the
+        object's extent along the approach (m); None (the default): from 0 to the
+        open hand's reach beyond the tcp (:func:`open_hand_reach`; 0.115 m on the
+        Dora Hand 3F), the gaps from which the closing fingers can meet the object
     aim_jitter : float — aim point = centre ± this fraction of the half-extents
     """
 
-    standoff: tuple = (0.0, 0.06)
+    standoff: tuple | None = None
     aim_jitter: float = 0.5
 
     def __post_init__(self):
-        lo, hi = self.standoff
+        if self.standoff is None:
+            lo, hi = 0.0, 0.0
+        elif len(self.standoff) != 2:
+            raise ValueError(f"standoff must be a range (lo, hi) or None, got {self.standoff!r}")
+        else:
+            lo, hi = self.standoff
         if not (0 <= lo <= hi):
             raise ValueError(f"standoff must be a range 0 <= lo <= hi, got {self.standoff}")
         if not (0 <= self.aim_jitter <= 1):
             raise ValueError("aim_jitter must lie in [0, 1]")
+
+
+def open_hand_reach(hand, q_open: np.ndarray) -> float:
+    """How far the fingers reach beyond the tcp along the approach in the pre-shape ``q_open``
+    (n_q,) rad: the largest z of any finger sample point in the tcp frame T (m).  A standoff up
+    to it leaves the open fingertips at or past the object's near side, so closing can meet it."""
+    X_HB = hand.link_poses(np.asarray(q_open, dtype=float)[None])[0]          # (F, L, 4, 4)
+    z_H = max(float((X_HB[i, j, 2, :3] @ pts.T).max() + X_HB[i, j, 2, 3])
+              for i, f in enumerate(hand.fingers) for j, pts in enumerate(f.points))
+    p_HT, R_HT = hand.X_HT[:3, 3], hand.X_HT[:3, :3]
+    if not np.allclose(R_HT[:, 2], [0.0, 0.0, 1.0]):
+        raise ValueError("open_hand_reach assumes the tcp's z axis is the palm's +z")
+    return z_H - float(p_HT[2])
 
 
 class RandomPlanner(GraspSampler):
@@ -62,16 +85,20 @@ class RandomPlanner(GraspSampler):
         self._half = 0.5 * (self.mesh.bounds[1] - self.mesh.bounds[0])
         self._verts = np.asarray(self.mesh.convex_hull.vertices, dtype=float)
         self._q_open = self.open_preshape()
+        #: (lo, hi) m, the standoff range drawn from (``rand.standoff`` or 0 .. the open reach)
+        self.standoff = (tuple(float(x) for x in self.rand.standoff) if self.rand.standoff is not None
+                         else (0.0, open_hand_reach(self.hand, self._q_open)))
 
     def planner_config(self) -> dict:
-        return {"standoff": list(self.rand.standoff), "aim_jitter": self.rand.aim_jitter}
+        return {"standoff": list(self.standoff), "standoff_rule": "given" if self.rand.standoff is not None
+                else "open_hand_reach", "aim_jitter": self.rand.aim_jitter}
 
     def propose(self, rng: np.random.Generator, n: int) -> CandidateBatch:
         d = rng.normal(size=(n, 3))
         d /= np.linalg.norm(d, axis=1, keepdims=True)              # approach, uniform on S^2
         roll = rng.uniform(0.0, 2 * np.pi, n)
         aim = self._center + rng.uniform(-1, 1, (n, 3)) * self.rand.aim_jitter * self._half
-        standoff = rng.uniform(*self.rand.standoff, n)
+        standoff = rng.uniform(*self.standoff, n)
         # extent of the object toward the hand, measured from the aim point along -d
         extent = ((self._verts[None, :, :] - aim[:, None, :]) @ (-d)[:, :, None])[..., 0].max(axis=1)
         p_OT = aim - d * (extent + standoff)[:, None]
