@@ -41,6 +41,11 @@ def test_hand_in_free_space_and_fingers_on_the_floor_are_not_blocked(probe):
     assert probe.deepest_penetration(palm_down(0.18), q) < -0.01
 
 
+#: the duck's random-planner Table II trial whose pick the probe shortens (3 grasp-IK solves it
+#: skips on the pinned database; trial 0 has none since the random planner's reach rule)
+PROBED_TRIAL = 3
+
+
 def _planned_pick(probe: str):
     """One duck/random trial run up to its pick plan, with the hand probe on or off
     (:func:`ncgrasp.station.ik_diagnosis.plan_trial`): (the planner's PickPlan or None, its
@@ -55,7 +60,7 @@ def _planned_pick(probe: str):
     # grasps through to the IK so that the probe has work to do
     scenario = load_scenario(None, ["object_name=duck", "planner=random", f"ik.hand_probe={probe}",
                                     "retrieval.max_overlap=0.02", f"grasp_db={DB_DIR / 'duck-random.json'}"])
-    _, captured = plan_trial(scenario, trial_seed(0, "duck", 0), get_rig(scenario))
+    _, captured = plan_trial(scenario, trial_seed(0, "duck", PROBED_TRIAL), get_rig(scenario))
     return captured["plan"], captured["rejections"]
 
 

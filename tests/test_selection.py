@@ -15,6 +15,7 @@ import pytest
 from ncgrasp.planning.metric import curvature
 from ncgrasp.planning.grasp.kinematic_closing import close_fingers
 from ncgrasp.planning.grasp.database_cache import build, make_planner, resolve_object
+from ncgrasp.planning.grasp.random_planner import RandomParams, RandomPlanner
 from ncgrasp.planning.grasp.database import DatabaseError, GraspDatabase
 from ncgrasp.planning.grasp.nc_planner import NCParams, NCPlanner, approach_bin, approach_bin_directions
 from ncgrasp.planning.metric.quality import evaluate, ranking_hull
@@ -28,13 +29,18 @@ V5_KEYS = ("bottle/nc", "bottle/random", "duck/nc", "duck/random")
 
 
 def _first_selection_db(key: str, n_grasps: int = 60, seed: int = 0):
-    """NC with selection='first' (fingertip-line touch only) or the random planner, both at λ = 1 m."""
+    """NC with selection='first' (fingertip-line touch only) or the random planner with the v5
+    planner's 0-6 cm standoff (the default follows the hand's reach since), both at λ = 1 m."""
     name, planner = key.split("/")
     nc = NCParams(selection="first", touch=("tip",)) if planner == "nc" else None
     # the metric's reference implementation: the fast one agrees with it to round-off only
     # (tests/test_fast_evaluator.py), and these payloads hash every bit
     obj = resolve_object(name)
-    sampler = make_planner(planner, obj, PlannerParams(object_torque_scale=False), nc=nc)
+    params = PlannerParams(object_torque_scale=False)
+    if planner == "random":
+        sampler = RandomPlanner(obj.mesh, params=params, com=obj.com, rand=RandomParams(standoff=(0.0, 0.06)))
+    else:
+        sampler = make_planner(planner, obj, params, nc=nc)
     sampler.reference_metric = True
     return GraspDatabase.from_plan(sampler.plan(n_grasps, seed), sampler, seed, obj.name, sampler.obj.sha256)
 

@@ -17,7 +17,9 @@ which inflates every Python call) on the station's parts:
   solve is repaired with the distance constraint) are their own parts;
 - ``other python``: the rest of the trial (draws, resets, monitors, checks).
 
-``--cprofile N`` also prints cProfile's N functions of largest own time (a second run).
+``--trial`` also splits Drake's stepping by the trial's phases (simulated s, CPU s and CPU per
+simulated s of each: drop and settle, approach, closing, lift, base turn, transport, hold,
+release). ``--cprofile N`` also prints cProfile's N functions of largest own time (a second run).
 
     ncgrasp bench-profile --trial --object duck --planner nc --seed 2
     ncgrasp bench-profile --hold --object duck --planner nc --grasp-index 0
@@ -62,11 +64,14 @@ class ExclusiveTimers:
     def __init__(self):
         self.seconds: dict[str, float] = {}
         self.calls: dict[str, int] = {}
+        #: one (simulated start s, simulated end s, exclusive CPU s) per Simulator.AdvanceTo call
+        self.advances: list[tuple[float, float, float]] = []
         self._stack: list[float] = []   # per open call: CPU of its wrapped callees
 
-    def wrap(self, part: str, fn):
+    def wrap(self, part: str, fn, advance: bool = False):
         def timed(*args, **kwargs):
             self._stack.append(0.0)
+            t_sim = args[0].get_context().get_time() if advance else 0.0
             t0 = time.process_time()
             try:
                 return fn(*args, **kwargs)
@@ -75,6 +80,8 @@ class ExclusiveTimers:
                 inner = self._stack.pop()
                 self.seconds[part] = self.seconds.get(part, 0.0) + dt - inner
                 self.calls[part] = self.calls.get(part, 0) + 1
+                if advance:
+                    self.advances.append((t_sim, args[0].get_context().get_time(), dt - inner))
                 if self._stack:
                     self._stack[-1] += dt
         return timed
@@ -85,7 +92,28 @@ class ExclusiveTimers:
             owner = importlib.import_module(module)
             owner = getattr(owner, cls) if cls else owner
             for name in names:
-                setattr(owner, name, self.wrap(part, getattr(owner, name)))
+                setattr(owner, name, self.wrap(part, getattr(owner, name), advance=name == "AdvanceTo"))
+
+
+#: a trial's phases in timeline order: (label, the ``TrialResult.phases`` key it starts at, or
+#: None for t = 0)
+TRIAL_PHASES = (("drop, settle, look", None), ("to pregrasp, approach", "settled"), ("closing", "close"),
+                ("lift", "closed"), ("base turn", "lifted"), ("transport", "turned"), ("hold", "arrive"),
+                ("open, release", "open"))
+
+
+def stepping_by_phase(advances, phases: dict) -> list[tuple[str, float, float]]:
+    """Drake's stepping per trial phase: ``advances`` [(sim start, sim end, CPU s)] of the
+    AdvanceTo calls, ``phases`` a trial's phase start times (s) -> [(label, simulated s, CPU s)]
+    in timeline order; a call is counted in the phase it starts in (calls are 20-100 ms)."""
+    starts = [(label, 0.0 if key is None else phases.get(key)) for label, key in TRIAL_PHASES]
+    starts = [(label, t) for label, t in starts if t is not None]
+    out = {label: [0.0, 0.0] for label, _ in starts}
+    for t0, t1, cpu in advances:
+        label = max((s for s in starts if s[1] <= t0 + 1e-9), key=lambda s: s[1], default=starts[0])[0]
+        out[label][0] += t1 - t0
+        out[label][1] += cpu
+    return [(label, *out[label]) for label, _ in starts]
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -115,6 +143,13 @@ def run(args: argparse.Namespace) -> int:
     print(f"{'part':<34} {'CPU s':>7} {'share':>6} {'calls':>7}")
     for name, sec in sorted(shares.items(), key=lambda kv: -kv[1]):
         print(f"{name:<34} {sec:7.2f} {100 * sec / max(total, 1e-9):5.1f}% {timers.calls.get(name, ''):>7}")
+    if args.trial and work.result is not None:
+        rows = stepping_by_phase(timers.advances, work.result.phases)
+        step_cpu = sum(r[2] for r in rows)
+        print(f"\n{'drake stepping by phase':<34} {'sim s':>7} {'CPU s':>7} {'share':>6} {'CPU/sim':>8}")
+        for label, sim, cpu in rows:
+            print(f"{label:<34} {sim:7.2f} {cpu:7.2f} {100 * cpu / max(step_cpu, 1e-9):5.1f}% "
+                  f"{cpu / sim if sim > 0 else float('nan'):8.2f}")
     if args.cprofile:
         profiler = cProfile.Profile(time.process_time)
         work2, _ = _trial_work(args) if args.trial else _hold_work(args)
@@ -132,7 +167,8 @@ def _trial_work(args):
     holder = {}
 
     def work():
-        holder["result"] = run_trial(scenario, args.seed)
+        holder["result"] = work.result = run_trial(scenario, args.seed)
+    work.result = None
 
     def label():
         r = holder.get("result")
@@ -157,6 +193,7 @@ def _hold_work(args):
 
     def work():
         measure_grasp(lab, rec)
+    work.result = None
 
     return work, f"hold-test grasp {args.object}/{args.planner} id {int(rec.id)}"
 
