@@ -304,12 +304,33 @@ def test_best_of_k_per_approach_bin():
         NCParams(approach_bins=0)
 
 
+def add_v5_machine(cpu: str) -> list[str]:
+    """Record this machine's payloads in GOLDEN_V5 as ``other_machines`` entries described by ``cpu``,
+    for the keys whose payload is none of the recorded ones -> those keys.
+
+    Only for a new kind of CPU with the code unchanged: first check that the primary references are
+    reproduced with this machine's SIMD paths turned off (the golden file's ``reproduce_primary``)."""
+    doc = json.loads(GOLDEN_V5.read_text())
+    added = []
+    for key in V5_KEYS:
+        ref = doc["databases"][key]
+        got = _first_selection_db(key, ref["n_grasps"], ref["seed"]).to_json()["header"]["payload_sha256"]
+        known = {ref["payload_sha256"]} | {m["payload_sha256"] for m in ref.get("other_machines", [])}
+        if got not in known:
+            ref.setdefault("other_machines", []).append({"cpu": cpu, "payload_sha256": got})
+            added.append(key)
+    GOLDEN_V5.write_text(json.dumps(doc, indent=1) + "\n")
+    return added
+
+
 if __name__ == "__main__":
     import sys
 
     if sys.argv[1:] == ["--update-golden"]:
         write_v5_golden()
         print(f"wrote {GOLDEN_V5}")
+    elif len(sys.argv) == 3 and sys.argv[1] == "--add-machine":
+        print(f"added {add_v5_machine(sys.argv[2]) or 'nothing'} to {GOLDEN_V5}")
     else:
-        print(f"usage: python {__file__} --update-golden", file=sys.stderr)
+        print(f"usage: python {__file__} --update-golden | --add-machine 'CPU DESCRIPTION'", file=sys.stderr)
         sys.exit(2)
