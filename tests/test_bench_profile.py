@@ -89,3 +89,21 @@ def test_stepping_by_phase_sums_each_phase_in_timeline_order():
     # a trial without a pick (no plan): everything is the settle phase
     assert stepping_by_phase([(0.0, 2.0, 3.0)], {"settled": 2.0}) == [("drop, settle, look", 2.0, 3.0),
                                                                        ("to pregrasp, approach", 0.0, 0.0)]
+
+
+def test_phase_of_and_pick_snapshots_spread_over_each_phase():
+    from ncgrasp.experiments.bench.profile import phase_of, pick_snapshots
+
+    phases = {"settled": 1.0, "close": 2.0, "closed": 3.5}
+    assert phase_of(0.3, phases) == "drop, settle, look" and phase_of(1.0, phases) == "to pregrasp, approach"
+    assert phase_of(9.0, phases) == "lift"
+    snaps = [(0.25 * i, f"ctx{i}") for i in range(20)]    # t = 0 .. 4.75 s
+    picks = pick_snapshots(snaps, phases, 2)
+    labels = [label for label, _, _ in picks]
+    assert labels == sorted(labels, key=labels.index) and [t for _, t, _ in picks] == sorted(t for _, t, _ in picks)
+    per = {label: [t for lab, t, _ in picks if lab == label] for label in set(labels)}
+    assert per["drop, settle, look"] == [0.0, 0.75] and per["closing"] == [2.0, 3.25]
+    assert per["lift"] == [3.5, 4.75]                      # first and last saved state of the phase
+    assert all(len(v) <= 2 for v in per.values())
+    one = pick_snapshots(snaps, phases, 1)
+    assert [t for _, t, _ in one] == [0.0, 1.0, 2.0, 3.5]

@@ -19,9 +19,15 @@ which inflates every Python call) on the station's parts:
 
 ``--trial`` also splits Drake's stepping by the trial's phases (simulated s, CPU s and CPU per
 simulated s of each: drop and settle, approach, closing, lift, base turn, transport, hold,
-release). ``--cprofile N`` also prints cProfile's N functions of largest own time (a second run).
+release). ``--step-split K`` then replays up to K saved states per phase (the trial's context,
+saved every :data:`SNAPSHOT_DT` simulated s) and splits one step of each into the
+contact-surface query (SceneGraph's hydroelastic surfaces and fallback points, timed alone on the
+saved state) and the rest of Drake's step (the plant and the contact solver); the Python
+systems are not in either. ``--cprofile N`` also prints cProfile's N functions of largest own
+time (a second run).
 
     ncgrasp bench-profile --trial --object duck --planner nc --seed 2
+    ncgrasp bench-profile --trial --object duck --planner random --seed 2 --step-split 3
     ncgrasp bench-profile --hold --object duck --planner nc --grasp-index 0
 """
 from __future__ import annotations
@@ -66,6 +72,10 @@ class ExclusiveTimers:
         self.calls: dict[str, int] = {}
         #: one (simulated start s, simulated end s, exclusive CPU s) per Simulator.AdvanceTo call
         self.advances: list[tuple[float, float, float]] = []
+        #: when not None: (simulated s, a clone of the simulator's context) after an AdvanceTo call,
+        #: at most one per ``snapshot_dt`` simulated s (for :func:`step_split`)
+        self.snapshots: list | None = None
+        self.snapshot_dt = SNAPSHOT_DT
         self._stack: list[float] = []   # per open call: CPU of its wrapped callees
 
     def wrap(self, part: str, fn, advance: bool = False):
@@ -82,9 +92,17 @@ class ExclusiveTimers:
                 self.calls[part] = self.calls.get(part, 0) + 1
                 if advance:
                     self.advances.append((t_sim, args[0].get_context().get_time(), dt - inner))
+                    self._snapshot(args[0].get_context())
                 if self._stack:
                     self._stack[-1] += dt
         return timed
+
+    def _snapshot(self, context) -> None:
+        if self.snapshots is None:
+            return
+        t = context.get_time()
+        if not self.snapshots or t - self.snapshots[-1][0] >= self.snapshot_dt - 1e-9:
+            self.snapshots.append((t, context.Clone()))
 
     def install(self) -> None:
         """Wrap every :data:`PARTS` entry (before the systems are built: they keep bound methods)."""
@@ -102,6 +120,62 @@ TRIAL_PHASES = (("drop, settle, look", None), ("to pregrasp, approach", "settled
                 ("open, release", "open"))
 
 
+#: s, simulated time between the saved states of ``--step-split``
+SNAPSHOT_DT = 0.25
+
+
+def phase_of(t: float, phases: dict) -> str:
+    """The :data:`TRIAL_PHASES` label of simulated time ``t`` (s) given a trial's phase start
+    times ``phases`` (the last phase that has started; the first one before any)."""
+    starts = [(label, 0.0 if key is None else phases.get(key)) for label, key in TRIAL_PHASES]
+    started = [(label, t0) for label, t0 in starts if t0 is not None and t0 <= t + 1e-9]
+    return max(started, key=lambda s: s[1])[0] if started else TRIAL_PHASES[0][0]
+
+
+def pick_snapshots(snapshots, phases: dict, per_phase: int) -> list[tuple[str, float, object]]:
+    """Up to ``per_phase`` of ``snapshots`` [(t, context)] per trial phase, spread evenly over
+    each phase's saved states -> [(label, t, context)] in time order."""
+    by_phase: dict[str, list] = {}
+    for t, ctx in snapshots:
+        by_phase.setdefault(phase_of(t, phases), []).append((t, ctx))
+    out = []
+    for label, items in by_phase.items():
+        k = min(per_phase, len(items))
+        idx = sorted({int(round(i * (len(items) - 1) / max(k - 1, 1))) for i in range(k)}) if k > 1 else [0]
+        out += [(label, items[i][0], items[i][1]) for i in idx]
+    return sorted(out, key=lambda r: r[1])
+
+
+def step_split(rig, timers: ExclusiveTimers, picks, steps: int = 25, queries: int = 10,
+               warmup: int = 5) -> list[dict]:
+    """Replay each saved state of ``picks`` [(label, t, context)] in ``rig``'s simulator: Drake's
+    own CPU per step over ``steps`` steps after ``warmup`` untimed ones (the Python systems' time
+    excluded by ``timers``) and the CPU of one contact-surface query on the state reached then
+    (mean of ``queries`` after one untimed) -> one dict per state (phase, t, surfaces, faces,
+    points, step_ms, query_ms)."""
+    from pydrake.geometry import HydroelasticContactRepresentation  # noqa: heavy
+
+    sim, sg = rig.simulator, rig.scene_graph
+    dt = rig.plant.time_step()
+    rows = []
+    for label, t, ctx in picks:
+        sim.get_mutable_context().SetTimeStateAndParametersFrom(ctx)
+        sim.Initialize()
+        sim.AdvanceTo(t + warmup * dt)
+        query = sg.get_query_output_port().Eval(sg.GetMyContextFromRoot(rig.context))
+        surfaces, points = query.ComputeContactSurfacesWithFallback(HydroelasticContactRepresentation.kPolygon)
+        c0 = time.process_time()
+        for _ in range(queries):
+            query.ComputeContactSurfacesWithFallback(HydroelasticContactRepresentation.kPolygon)
+        query_s = (time.process_time() - c0) / queries
+        n0 = len(timers.advances)
+        sim.AdvanceTo(t + (warmup + steps) * dt)
+        own = sum(c for *_, c in timers.advances[n0:])
+        rows.append({"phase": label, "t": t, "surfaces": len(surfaces), "faces": sum(s.num_faces() for s in surfaces),
+                     "points": len(points), "step_ms": 1e3 * own / steps, "query_ms": 1e3 * query_s})
+    return rows
+
+
 def stepping_by_phase(advances, phases: dict) -> list[tuple[str, float, float]]:
     """Drake's stepping per trial phase: ``advances`` [(sim start, sim end, CPU s)] of the
     AdvanceTo calls, ``phases`` a trial's phase start times (s) -> [(label, simulated s, CPU s)]
@@ -110,7 +184,7 @@ def stepping_by_phase(advances, phases: dict) -> list[tuple[str, float, float]]:
     starts = [(label, t) for label, t in starts if t is not None]
     out = {label: [0.0, 0.0] for label, _ in starts}
     for t0, t1, cpu in advances:
-        label = max((s for s in starts if s[1] <= t0 + 1e-9), key=lambda s: s[1], default=starts[0])[0]
+        label = phase_of(t0, phases)
         out[label][0] += t1 - t0
         out[label][1] += cpu
     return [(label, *out[label]) for label, _ in starts]
@@ -126,14 +200,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     count_option(parser, "--grasp-index", low=0, high=1, default=0,
                  help="--hold: which of the lab's selected grasps (top 1 + 1 random; default 0)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    count_option(parser, "--step-split", low=0, high=20, default=0, metavar="K",
+                 help="--trial: also replay up to K saved states per phase and split a step into the "
+                      "contact-surface query and the rest of Drake's step (default 0: off)")
     count_option(parser, "--cprofile", low=0, high=1000, default=0, metavar="N",
                         help="also print cProfile's N functions of largest own time (a second run)")
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.step_split and not args.trial:
+        raise UsageError("--step-split needs --trial")
     timers = ExclusiveTimers()
     timers.install()
     work, label = _trial_work(args) if args.trial else _hold_work(args)
+    if args.step_split:
+        timers.snapshots = []
     t0 = time.process_time()
     work()
     total = time.process_time() - t0
@@ -150,12 +231,27 @@ def run(args: argparse.Namespace) -> int:
         for label, sim, cpu in rows:
             print(f"{label:<34} {sim:7.2f} {cpu:7.2f} {100 * cpu / max(step_cpu, 1e-9):5.1f}% "
                   f"{cpu / sim if sim > 0 else float('nan'):8.2f}")
+    if args.step_split and work.result is not None:
+        _print_step_split(args, timers, work)
     if args.cprofile:
         profiler = cProfile.Profile(time.process_time)
         work2, _ = _trial_work(args) if args.trial else _hold_work(args)
         profiler.runcall(work2)
         pstats.Stats(profiler).sort_stats("tottime").print_stats(args.cprofile)
     return 0
+
+
+def _print_step_split(args, timers: ExclusiveTimers, work) -> None:
+    from ncgrasp.station.trial.rig import get_rig  # noqa: heavy
+
+    picks = pick_snapshots(timers.snapshots, work.result.phases, args.step_split)
+    timers.snapshots = None
+    rows = step_split(get_rig(_scenario(args)), timers, picks)
+    print(f"\n{'one step, replayed (CPU ms)':<24} {'t s':>6} {'surfaces':>8} {'faces':>6} {'points':>6} "
+          f"{'step':>7} {'query':>7} {'query share':>11}")
+    for r in rows:
+        print(f"{r['phase']:<24} {r['t']:6.2f} {r['surfaces']:8d} {r['faces']:6d} {r['points']:6d} "
+              f"{r['step_ms']:7.2f} {r['query_ms']:7.2f} {100 * r['query_ms'] / max(r['step_ms'], 1e-9):10.0f}%")
 
 
 def _trial_work(args):
