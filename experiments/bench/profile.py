@@ -19,8 +19,8 @@ which inflates every Python call) on the station's parts:
 
 ``--trial`` also splits Drake's stepping by the trial's phases (simulated s, CPU s and CPU per
 simulated s of each: drop and settle, approach, closing, lift, base turn, transport, hold,
-release). ``--step-split K`` then replays up to K saved states per phase (the trial's context,
-saved every :data:`SNAPSHOT_DT` simulated s) and splits one step of each into the
+release). ``--step-split K`` then runs the trial again, saving its context every
+:data:`SNAPSHOT_DT` simulated s, replays up to K saved states per phase and splits one step of each into the
 contact-surface query (SceneGraph's hydroelastic surfaces and fallback points, timed alone on the
 saved state) and the rest of Drake's step (the plant and the contact solver); the Python
 systems are not in either. ``--cprofile N`` also prints cProfile's N functions of largest own
@@ -213,8 +213,6 @@ def run(args: argparse.Namespace) -> int:
     timers = ExclusiveTimers()
     timers.install()
     work, label = _trial_work(args) if args.trial else _hold_work(args)
-    if args.step_split:
-        timers.snapshots = []
     t0 = time.process_time()
     work()
     total = time.process_time() - t0
@@ -231,8 +229,8 @@ def run(args: argparse.Namespace) -> int:
         for label, sim, cpu in rows:
             print(f"{label:<34} {sim:7.2f} {cpu:7.2f} {100 * cpu / max(step_cpu, 1e-9):5.1f}% "
                   f"{cpu / sim if sim > 0 else float('nan'):8.2f}")
-    if args.step_split and work.result is not None:
-        _print_step_split(args, timers, work)
+    if args.step_split:
+        _print_step_split(args, timers)
     if args.cprofile:
         profiler = cProfile.Profile(time.process_time)
         work2, _ = _trial_work(args) if args.trial else _hold_work(args)
@@ -241,9 +239,14 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _print_step_split(args, timers: ExclusiveTimers, work) -> None:
+def _print_step_split(args, timers: ExclusiveTimers) -> None:
+    """``--step-split``: a second run of the trial that saves its states (cloning the context is
+    costly, so the profile above runs without it), then :func:`step_split` on them."""
     from ncgrasp.station.trial.rig import get_rig  # noqa: heavy
 
+    work, _ = _trial_work(args)
+    timers.snapshots = []
+    work()
     picks = pick_snapshots(timers.snapshots, work.result.phases, args.step_split)
     timers.snapshots = None
     rows = step_split(get_rig(_scenario(args)), timers, picks)
