@@ -163,6 +163,8 @@ def test_report_sign_change_failure_mix_and_auc(report):
     assert auc["auc"] == pytest.approx(5 / 6) and (auc["n_pos"], auc["n_neg"]) == (3, 2)
     assert "not run" in md and set(paths) >= {"sweep.md", "sweep.html", "sweep_success.png", "sweep_difference.png"}
     assert (out / "sweep_success.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # docs-sync copies sweep.md verbatim into docs/results/: no link that would point nowhere there
+    assert "](" not in md and "`sweep_success.png`" in md
 
 
 def test_2d_report_heat_maps_and_changes_along_both_axes(tmp_path):

@@ -41,14 +41,19 @@ def _success_lines(summary: Mapping[str, Any]) -> list[str]:
 def _points_lines(summary: Mapping[str, Any]) -> list[str]:
     rows = [[", ".join(f"{v:g}" for v in p["values"]), "; ".join(f"`{o}`" for o in p["overrides"]),
              "not run" if p["summary"] is None else str(p["summary"]["n_rows"]),
-             "–" if p["summary"] is None else f"[{p['name']}/report.html]({p['name']}/report.html)"]
+             "–" if p["summary"] is None else f"`{p['name']}/report.html`"]
             for p in summary["points"]]
     return ["## Points", "", *_md((["point", "overrides", "trials", "report"], rows), "llrl")]
 
 
 def sweep_markdown(summary: Mapping[str, Any], plan: SweepPlan, cfg: CampaignConfig,
                    plots: Sequence[str]) -> str:
-    """``sweep.md``: the grid, the coupling rules, the points, success, NC − baseline, failures, AUCs, plots."""
+    """``sweep.md``: the grid, the coupling rules, the points, success, NC − baseline, failures, AUCs, plots.
+
+    Link-free, so that ``ncgrasp docs-sync`` can copy it into a docs page verbatim: the
+    points' reports and the plots are named as paths relative to the sweep's folder;
+    ``sweep.html`` links and embeds them.
+    """
     title = "# Sweep: Table II over " + " × ".join(f"`{a['key']}`" for a in summary["axes"])
     out = [title, "", intro_text(summary, cfg), "", "## Coupling rules", "", *_md(coupling_table(plan), "llll")]
     out += _points_lines(summary) + _success_lines(summary)
@@ -59,7 +64,7 @@ def sweep_markdown(summary: Mapping[str, Any], plan: SweepPlan, cfg: CampaignCon
     header, rows = auc_table(summary)
     out += ["## Does the metric predict success? (ROC AUC per point)", "", AUC_LEGEND, "",
             *_md((header, rows), "ll" + "r" * (len(header) - 2))]
-    out += ["## Plots", "", *(f"![{p}]({p})" for p in plots)]
+    out += ["## Plots", "", "In the sweep's folder, embedded in `sweep.html`: " + ", ".join(f"`{p}`" for p in plots) + "."]
     return "\n".join(out) + "\n"
 
 
