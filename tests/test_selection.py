@@ -56,11 +56,17 @@ def test_first_selection_with_unit_lambda_reproduces_the_v5_databases(key):
     assert db.header.metric_params["torque_scale"] == 1.0
     # the hash covers floats: on another kind of CPU numpy/OpenBLAS kernels round differently, so each
     # kind may have its own reference (the golden file's description)
-    refs = {ref["payload_sha256"]: "the machine the golden file was generated on"}
-    refs.update({m["payload_sha256"]: m["cpu"] for m in ref.get("other_machines", [])})
+    refs = _v5_references(ref)
     got = db.to_json()["header"]["payload_sha256"]
     assert got in refs, (f"{key}: payload {got[:12]} is none of the v5 references {sorted(h[:12] for h in refs)} "
                          "(a code change, or a new kind of CPU: see the golden file)")
+
+
+def _v5_references(ref: dict) -> dict[str, str]:
+    """A GOLDEN_V5 entry's accepted payload hashes -> the machine each was recorded on."""
+    refs = {ref["payload_sha256"]: "the machine the golden file was generated on"}
+    refs.update({m["payload_sha256"]: m["cpu"] for m in ref.get("other_machines", [])})
+    return refs
 
 
 def write_v5_golden() -> None:
@@ -315,8 +321,7 @@ def add_v5_machine(cpu: str) -> list[str]:
     for key in V5_KEYS:
         ref = doc["databases"][key]
         got = _first_selection_db(key, ref["n_grasps"], ref["seed"]).to_json()["header"]["payload_sha256"]
-        known = {ref["payload_sha256"]} | {m["payload_sha256"] for m in ref.get("other_machines", [])}
-        if got not in known:
+        if got not in _v5_references(ref):
             ref.setdefault("other_machines", []).append({"cpu": cpu, "payload_sha256": got})
             added.append(key)
     GOLDEN_V5.write_text(json.dumps(doc, indent=1) + "\n")
