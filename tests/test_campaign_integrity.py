@@ -76,6 +76,34 @@ def test_fingerprint_differences_name_the_keys():
     assert fpm.digest(a) != fpm.digest(b) and fpm.digest(a) == fpm.digest(json.loads(json.dumps(a)))
 
 
+def _fp_with_cells(*cells, seed=0, n_grasps=10):
+    dbs = {c: {"object": c.split("/")[0], "planner": c.split("/")[1], "n_grasps": n_grasps} for c in cells}
+    return fpm.make_fingerprint({"object": {"mass": 0.1}}, {"path": "m:f", "source_sha256": "s"}, dbs,
+                                {"package": "ncgrasp", "source_sha256": "c", "git_commit": "x"}, seed)
+
+
+def test_a_resume_over_other_cells_is_refused_saying_so(tmp_path):
+    """The databases part holds every cell, so resuming a 3-object folder with one object is
+    another campaign; the refusal says it is the cells, not a changed setting."""
+    whole = _fp_with_cells("duck/nc", "doralogo/nc", "doralogo/random")
+    part = _fp_with_cells("doralogo/nc", "doralogo/random")
+    said = fpm.cell_mismatch(whole, part)
+    assert said is not None and "--objects and --planners" in said
+    assert "duck/nc" in said.split("this campaign's")[0] and "duck/nc" not in said.split("this campaign's")[1]
+    assert fpm.cell_mismatch(whole, whole) is None  # the same cells: nothing to say
+    assert fpm.cell_mismatch(whole, _fp_with_cells("doralogo/nc", seed=1)) is None  # another seed too
+    assert fpm.cell_mismatch(whole, _fp_with_cells("doralogo/nc", n_grasps=11)) is None  # another database
+    from types import SimpleNamespace
+    from ncgrasp.experiments.campaign.resume import check_fingerprints
+
+    log = tmp_path / "trials.jsonl"
+    log.write_text(json.dumps({"trial_id": "duck/nc/0000", "fingerprint": fpm.digest(whole)}) + "\n")
+    (tmp_path / fpm.FINGERPRINT_FILE).write_text(json.dumps({"digest": fpm.digest(whole), "fingerprint": whole}))
+    with pytest.raises(UsageError, match="resume with the same --objects and --planners"):
+        check_fingerprints(read_rows(log), log, SimpleNamespace(digest=fpm.digest(part), fingerprint=part))
+    check_fingerprints(read_rows(log), log, SimpleNamespace(digest=fpm.digest(whole), fingerprint=whole))
+
+
 def test_resume_with_a_changed_override_is_refused_naming_it(tmp_path):
     out = tmp_path / "o"
     first = _table2("--trial-fn", "campaign_fakes:fake_trial", "--objects", "duck", "--trials", "1",

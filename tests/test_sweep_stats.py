@@ -186,3 +186,36 @@ def test_2d_report_heat_maps_and_changes_along_both_axes(tmp_path):
             "(NC behind → NC ahead; zero interpolated at 0.7).") in md
     page = (tmp_path / "sweep.html").read_text()
     assert page.count('<td class="heat"') == 2 * 4 and page.count("data:image/png;base64,") == 2
+
+
+def test_2d_figures_keep_every_label_on_the_canvas_and_apart(tmp_path):
+    """The heat maps' titles, axis and tick labels and colour-bar label lie inside the figure,
+    and no row's x label runs into the title of the row below it (a 2 x 2 grid, 2 planners)."""
+    import matplotlib.text
+
+    from ncgrasp.experiments.campaign.sweep_plots import difference_heatmap_figure, heatmap_figure
+
+    plan = plan_sweep(["hand.finger_torque_limit=0.3,0.9", "object.friction=0.4,1.0"], [])
+    rows = [_point_rows(PAIRS_A)] * 4
+    cfg = CampaignConfig(objects=("duck",), planners=("nc", "random"), n_trials=10, out=tmp_path)
+    write_sweep_report(tmp_path, plan, cfg, rows)
+    summary = json.loads((tmp_path / "sweep_summary.json").read_text())
+    for make in (heatmap_figure, difference_heatmap_figure):
+        fig = make(summary)
+        fig.canvas.draw()
+        renderer, canvas = fig.canvas.get_renderer(), fig.bbox
+        for t in fig.findobj(matplotlib.text.Text):
+            if not t.get_visible() or not t.get_text().strip():
+                continue
+            b = t.get_window_extent(renderer)
+            assert (b.x0 >= canvas.x0 - 1 and b.y0 >= canvas.y0 - 1 and b.x1 <= canvas.x1 + 1
+                    and b.y1 <= canvas.y1 + 1), f"{make.__name__}: {t.get_text()!r} leaves the figure"
+        axes = [ax for ax in fig.axes if ax.get_title()]
+        for upper in axes:
+            for lower in axes:
+                if lower.get_position().y1 < upper.get_position().y0:
+                    xl = upper.xaxis.label.get_window_extent(renderer)
+                    title = lower.title.get_window_extent(renderer)
+                    assert not xl.overlaps(title), f"{make.__name__}: x label over the title below"
+        import matplotlib.pyplot as plt
+        plt.close(fig)

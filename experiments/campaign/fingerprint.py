@@ -28,9 +28,12 @@ A fingerprint is a JSON-able dict with these parts (docs/reliability.md):
 :data:`INFO_KEYS`), so the resume rule keys on ``source_sha256``: a commit that changes no
 file keeps the campaign resumable, any edited, added or removed source file does not.
 
-Not part of it: the number of trials and the objects/planners (a campaign may
-be extended with ``--resume``), the workers, executor and time limit (they do
-not change a trial's result).
+Not part of it: the number of trials (a campaign may be extended with
+``--resume``), the workers, executor and time limit (they do not change a
+trial's result).  The objects and planners are part of it, through the
+``databases`` part, which holds every cell: ``--resume`` must name the same
+``--objects`` and ``--planners`` as the run it continues (:func:`cell_mismatch`
+words the refusal).
 
 :func:`digest` is the short hash every results-log row carries;
 ``OUT/campaign.json`` stores the whole fingerprint, so that a refused
@@ -251,6 +254,22 @@ def differences(old: Mapping[str, Any], new: Mapping[str, Any],
         if va != vb:
             out.append(f"{key} ({_show(va)} -> {_show(vb)})")
     return out
+
+
+def cell_mismatch(old: Mapping[str, Any], new: Mapping[str, Any]) -> str | None:
+    """When two fingerprints differ only in which cells (``"object/planner"``) their
+    ``databases`` part holds, the sentence that says so; otherwise None."""
+    old_cells, new_cells = set(old.get("databases") or {}), set(new.get("databases") or {})
+    if old_cells == new_cells:
+        return None
+    rest = [k for k in identity(old) if k != "databases"] + [k for k in identity(new) if k != "databases"]
+    if differences(old, new, parts=sorted(set(rest))):
+        return None
+    common = old_cells & new_cells
+    if any(old["databases"][c] != new["databases"][c] for c in common):
+        return None
+    return (f"its cells are {', '.join(sorted(old_cells))}, this campaign's {', '.join(sorted(new_cells))} "
+            "(the fingerprint holds every cell's database): resume with the same --objects and --planners")
 
 
 def describe_differences(old: Mapping[str, Any], new: Mapping[str, Any], limit: int = 3,

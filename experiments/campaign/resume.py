@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Sequence
 
 from ncgrasp.experiments.campaign.config import CampaignConfig
-from ncgrasp.experiments.campaign.fingerprint import FINGERPRINT_FILE, describe_differences
+from ncgrasp.experiments.campaign.fingerprint import FINGERPRINT_FILE, cell_mismatch, describe_differences
 from ncgrasp.experiments.campaign.inputs import CampaignInputs
 from ncgrasp.experiments.campaign.results_log import read_rows, remove_rows, repair
 from ncgrasp.experiments.campaign.rows import check_row, rerun_on_resume
@@ -102,6 +102,9 @@ def check_fingerprints(rows: Sequence[dict], log_path: Path, inputs: CampaignInp
     diff = describe_differences(stored[1], inputs.fingerprint, parts=parts)
     if parts is not None and diff.startswith("nothing"):
         return
+    cells = cell_mismatch(stored[1], inputs.fingerprint) if parts is None else None
+    if cells is not None:
+        raise UsageError(f"{log_path} holds another campaign: {cells}, or use another --out")
     raise UsageError(f"{log_path} holds another campaign: it differs in {diff}; use another --out "
                      "(or the same settings)")
 

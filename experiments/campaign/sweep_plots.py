@@ -113,7 +113,9 @@ def _heat(ax, m, summary, title, vmin, vmax, cmap):
     a, b = summary["axes"]
     im = ax.imshow(m, vmin=vmin, vmax=vmax, cmap=cmap, origin="lower", aspect="auto")
     for (i, j), v in np.ndenumerate(m):
-        ax.text(j, i, "–" if np.isnan(v) else f"{100 * v:.0f}", ha="center", va="center", fontsize=8)
+        r, g, b_, _ = im.cmap(im.norm(0.0 if np.isnan(v) else v))
+        ink = "white" if 0.299 * r + 0.587 * g + 0.114 * b_ < 0.5 else "black"  # legible on dark cells
+        ax.text(j, i, "–" if np.isnan(v) else f"{100 * v:.0f}", ha="center", va="center", fontsize=8, color=ink)
     ax.set_xticks(range(len(b["values"])), [f"{v:g}" for v in b["values"]])
     ax.set_yticks(range(len(a["values"])), [f"{v:g}" for v in a["values"]])
     ax.set_xlabel(b["key"])
@@ -122,28 +124,40 @@ def _heat(ax, m, summary, title, vmin, vmax, cmap):
     return im
 
 
-def heatmap_plot(summary: Mapping[str, Any], path: Path) -> Path:
+def heatmap_figure(summary: Mapping[str, Any]):
+    """The 2-D sweep's total success per object × planner over the grid (a matplotlib figure)."""
     plt = _plt()
     objs, pls = summary["objects"], summary["planners"]
-    fig, axes = plt.subplots(len(pls), len(objs), figsize=(3.6 * len(objs) + 1, 3.0 * len(pls)), squeeze=False)
+    fig, axes = plt.subplots(len(pls), len(objs), figsize=(3.8 * len(objs) + 1.2, 3.2 * len(pls)), squeeze=False,
+                             layout="constrained")
     for i, pl in enumerate(pls):
         for j, obj in enumerate(objs):
             cell = f"{obj}/{pl}"
             m = _grid(summary, lambda s: s["cells"][cell]["total_success"]["rate"])
             im = _heat(axes[i][j], m, summary, f"{cell}: total success %", 0.0, 1.0, "viridis")
-    fig.colorbar(im, ax=axes, shrink=0.8)
-    return _save(fig, path)
+    fig.colorbar(im, ax=axes, shrink=0.8, label="total success rate")
+    return fig
 
 
-def difference_heatmap(summary: Mapping[str, Any], path: Path) -> Path:
+def heatmap_plot(summary: Mapping[str, Any], path: Path) -> Path:
+    return _save(heatmap_figure(summary), path)
+
+
+def difference_heatmap_figure(summary: Mapping[str, Any]):
+    """The 2-D sweep's NC − baseline per object (and pooled) over the grid (a matplotlib figure)."""
     plt = _plt()
     groups = list(next((p["summary"]["paired"] for p in summary["points"] if p["summary"]), {}))
-    fig, axes = plt.subplots(1, len(groups), figsize=(3.6 * len(groups) + 1, 3.2), squeeze=False)
+    fig, axes = plt.subplots(1, len(groups), figsize=(3.8 * len(groups) + 1.2, 3.4), squeeze=False,
+                             layout="constrained")
     for j, g in enumerate(groups):
         m = _grid(summary, lambda s: s["paired"][g]["diff"])
         im = _heat(axes[0][j], m, summary, f"{g}: NC − {summary['baseline']} (pp)", -1.0, 1.0, "RdBu")
-    fig.colorbar(im, ax=axes, shrink=0.8)
-    return _save(fig, path)
+    fig.colorbar(im, ax=axes, shrink=0.8, label=f"NC − {summary['baseline']} total success")
+    return fig
+
+
+def difference_heatmap(summary: Mapping[str, Any], path: Path) -> Path:
+    return _save(difference_heatmap_figure(summary), path)
 
 
 def write_plots(out: Path, summary: Mapping[str, Any]) -> list[Path]:

@@ -88,7 +88,7 @@ hand:
     contact_threshold: 0.2  # N, tactile normal force at which a flange reports contact (its joint and the proximal ones of its finger latch)
     track_kp: 10.0          # N m/rad, servo position stiffness while tracking the reference and holding a latched angle (clipped at the torque limit)
     track_kd: 0.05          # N m s/rad
-    squeeze_torque: 0.2     # N m, per-joint bound on the balanced squeeze (the gearbox's 2 kg cm continuous-use limit; hand.finger_torque_limit leaves the hold its margin; docs/models.md#grip-budget)
+    squeeze_torque: 0.2     # N m, per-joint bound on the balanced squeeze (2 kg cm, the gearbox datasheet's limit for instantaneous torque of the lower-ratio versions; hand.finger_torque_limit leaves the hold its margin; docs/models.md#grip-budget)
     squeeze_friction: 0.5   # largest friction coefficient the squeeze's force optimisation may count on (also at most object.friction.low); it uses the least that balances, x1.1
     squeeze_ramp: 0.2       # s, the squeeze ramps in over this once every finger touches
     squeeze_hold_kp: 1.0    # N m/rad, latched joints' position stiffness once the squeeze is in (ramps from track_kp); 0 = the squeeze torque alone. 1, not 10: the lift rig lifts 45 of 99 executed grasps vs 13, the free-space lab holds as many (docs/results/hold_closing.md#the-lift-rig)
