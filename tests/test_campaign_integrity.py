@@ -9,10 +9,12 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
 from ncgrasp.experiments.campaign import fingerprint as fpm
+from ncgrasp.experiments.campaign.resume import check_fingerprints
 from ncgrasp.experiments.campaign.rows import rerun_on_resume, row_key
 from ncgrasp.experiments.errors import UsageError
 from ncgrasp.experiments.campaign.results_log import read_rows
@@ -93,9 +95,6 @@ def test_a_resume_over_other_cells_is_refused_saying_so(tmp_path):
     assert fpm.cell_mismatch(whole, whole) is None  # the same cells: nothing to say
     assert fpm.cell_mismatch(whole, _fp_with_cells("doralogo/nc", seed=1)) is None  # another seed too
     assert fpm.cell_mismatch(whole, _fp_with_cells("doralogo/nc", n_grasps=11)) is None  # another database
-    from types import SimpleNamespace
-    from ncgrasp.experiments.campaign.resume import check_fingerprints
-
     log = tmp_path / "trials.jsonl"
     log.write_text(json.dumps({"trial_id": "duck/nc/0000", "fingerprint": fpm.digest(whole)}) + "\n")
     (tmp_path / fpm.FINGERPRINT_FILE).write_text(json.dumps({"digest": fpm.digest(whole), "fingerprint": whole}))

@@ -191,6 +191,7 @@ def test_2d_report_heat_maps_and_changes_along_both_axes(tmp_path):
 def test_2d_figures_keep_every_label_on_the_canvas_and_apart(tmp_path):
     """The heat maps' titles, axis and tick labels and colour-bar label lie inside the figure,
     and no row's x label runs into the title of the row below it (a 2 x 2 grid, 2 planners)."""
+    import matplotlib.pyplot as plt  # imported here: the other tests need no figures
     import matplotlib.text
 
     from ncgrasp.experiments.campaign.sweep_plots import difference_heatmap_figure, heatmap_figure
@@ -217,5 +218,4 @@ def test_2d_figures_keep_every_label_on_the_canvas_and_apart(tmp_path):
                     xl = upper.xaxis.label.get_window_extent(renderer)
                     title = lower.title.get_window_extent(renderer)
                     assert not xl.overlaps(title), f"{make.__name__}: x label over the title below"
-        import matplotlib.pyplot as plt
         plt.close(fig)

@@ -262,11 +262,12 @@ def cell_mismatch(old: Mapping[str, Any], new: Mapping[str, Any]) -> str | None:
     old_cells, new_cells = set(old.get("databases") or {}), set(new.get("databases") or {})
     if old_cells == new_cells:
         return None
-    rest = [k for k in identity(old) if k != "databases"] + [k for k in identity(new) if k != "databases"]
-    if differences(old, new, parts=sorted(set(rest))):
-        return None
     common = old_cells & new_cells
-    if any(old["databases"][c] != new["databases"][c] for c in common):
+
+    def on_common_cells(fp: Mapping[str, Any]) -> dict[str, Any]:
+        return {**fp, "databases": {c: fp["databases"][c] for c in common}}
+
+    if differences(on_common_cells(old), on_common_cells(new)):
         return None
     return (f"its cells are {', '.join(sorted(old_cells))}, this campaign's {', '.join(sorted(new_cells))} "
             "(the fingerprint holds every cell's database): resume with the same --objects and --planners")
